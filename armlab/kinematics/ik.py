@@ -31,6 +31,8 @@ from armlab.kinematics.geometry import (
 from armlab.kinematics.transforms import wrap_angle
 
 _ON_AXIS_MM = 1e-6
+_LOWER = tuple(float(a) for a in JOINT_LOWER)
+_UPPER = tuple(float(a) for a in JOINT_UPPER)
 _REACH_SLACK = 1e-12
 
 
@@ -100,7 +102,7 @@ def solve_ik(
     ``floor_z`` (mm) rejects targets and solutions whose tip, elbow or wrist would go below it; None
     disables that check. Never raises: an unreachable target gives an empty result with the reason.
     """
-    current = np.zeros(5) if current is None else np.asarray(current, dtype=float)
+    current = (0.0,) * 5 if current is None else tuple(float(a) for a in current)
     x = float(position[0]) - geometry.base_offset[0]
     y = float(position[1]) - geometry.base_offset[1]
     z = float(position[2])
@@ -133,12 +135,11 @@ def solve_ik(
         if abs(cos_t2) > abs(worst_cos):
             worst_cos = cos_t2
         for q2, q3 in pairs:
-            q = np.array(
-                [wrap_angle(waist), wrap_angle(q2), wrap_angle(q3), wrap_angle(s - q2 - q3), wrap_angle(wrist_roll)]
-            )
-            outside = (q < JOINT_LOWER) | (q > JOINT_UPPER)
-            if outside.any():
-                limit_hits.update(JOINT_NAMES[i] for i in np.flatnonzero(outside))
+            q = (wrap_angle(waist), wrap_angle(q2), wrap_angle(q3), wrap_angle(s - q2 - q3), wrap_angle(wrist_roll))
+            limits = zip(JOINT_NAMES, q, _LOWER, _UPPER, strict=True)
+            outside = [name for name, a, lo, hi in limits if not lo <= a <= hi]
+            if outside:
+                limit_hits.update(outside)
                 continue
             if floor_z is not None and not _links_above(q[1], q[2], floor_z, shoulder_z):
                 below_floor = True
@@ -146,8 +147,8 @@ def solve_ik(
             candidates.append(q)
 
     if candidates:
-        candidates.sort(key=lambda q: float(np.linalg.norm(q - current)))
-        return IKResult(tuple(candidates), note=note)
+        candidates.sort(key=lambda q: sum((a - b) ** 2 for a, b in zip(q, current, strict=True)))
+        return IKResult(tuple(np.array(q) for q in candidates), note=note)
     if limit_hits or below_floor:
         problems = []
         if limit_hits:
