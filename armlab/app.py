@@ -44,10 +44,7 @@ def _run_station(args: argparse.Namespace) -> int:
 
 
 def _run_fk(args: argparse.Namespace) -> int:
-    q = np.radians(args.joints_deg)
-    json.dump(_pose_record(q), sys.stdout)
-    print()
-    return 0
+    return _print_json(_pose_record(np.radians(args.joints_deg)))
 
 
 def _run_ik(args: argparse.Namespace) -> int:
@@ -63,14 +60,70 @@ def _run_ik(args: argparse.Namespace) -> int:
         if not result.ok:
             raise ArmLabError(result.reason)
         solutions = list(result.solutions)
-    record = {
+    return _print_json({
         "pitch_deg": round(math.degrees(pitch), 3),
         "roll_deg": round(math.degrees(roll), 3),
         "solutions_deg": [[round(math.degrees(a), 4) for a in q] for q in solutions],
-    }
-    json.dump(record, sys.stdout)
+    })
+
+
+def _print_json(document) -> int:
+    json.dump(document, sys.stdout, indent=2)
     print()
     return 0
+
+
+def _run_calibrate(args: argparse.Namespace) -> int:
+    from armlab.hardware.frame_folder import load_frame
+    from armlab.vision.apriltags import TagDetector
+    from armlab.vision.board import DEFAULT_BOARD, load_board
+    from armlab.vision.calibration import calibrate, calibration_to_dict, save_calibration
+
+    frame = load_frame(args.frame_dir)
+    board = load_board(args.board) if args.board else DEFAULT_BOARD
+    detector = TagDetector()
+    cal = calibrate(frame, board, method=args.method, detector=detector)
+    if args.save:
+        save_calibration(args.save, cal)
+    if args.report:
+        from armlab.vision.calibration_report import write_report
+
+        others = {}
+        for method in ("pnp", "rigid"):
+            try:
+                others[method] = cal if method == args.method else calibrate(frame, board, method, detector)
+            except ArmLabError as error:
+                print(f"armlab: {method} calibration for the report failed: {error}", file=sys.stderr)
+        write_report(args.report, frame, cal, board, others)
+    return _print_json(calibration_to_dict(cal))
+
+
+def _run_calibrate_intrinsics(args: argparse.Namespace) -> int:
+    from armlab.vision.intrinsics import calibrate_intrinsics, read_images
+
+    try:
+        cols, rows = (int(v) for v in args.pattern.lower().split("x"))
+    except ValueError:
+        raise ArmLabError(f"--pattern {args.pattern!r}: give the inner corners as COLUMNSxROWS, e.g. 9x6") from None
+    result = calibrate_intrinsics(read_images(args.images), (cols, rows), args.square)
+    document = {
+        "K": result.K.tolist(),
+        "distortion": result.distortion.tolist(),
+        "rms_px": result.rms_px,
+        "image_size": list(result.image_size),
+        "images_used": list(result.views_used),
+        "images_rejected": list(result.views_rejected),
+    }
+    if args.factory:
+        from armlab.hardware.frame_folder import load_frame
+
+        factory = load_frame(args.factory)
+        document["factory"] = {"K": factory.K.tolist(), "distortion": factory.distortion.tolist()}
+        document["difference"] = {
+            "fx": result.K[0, 0] - factory.K[0, 0], "fy": result.K[1, 1] - factory.K[1, 1],
+            "cx": result.K[0, 2] - factory.K[0, 2], "cy": result.K[1, 2] - factory.K[1, 2],
+        }
+    return _print_json(document)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -91,6 +144,21 @@ def build_parser() -> argparse.ArgumentParser:
     ik.add_argument("--roll", type=float, default=0.0, help="wrist roll (deg), with --pitch")
     ik.add_argument("--yaw", type=float, default=0.0, help="block yaw for the grasp helper (deg)")
     ik.set_defaults(handler=_run_ik)
+
+    cal = sub.add_parser("calibrate", help="camera calibration from a saved frame folder (prints the record)")
+    cal.add_argument("frame_dir", help="frame folder (color.png, depth.png, camera.json)")
+    cal.add_argument("--method", choices=("pnp", "rigid"), default="pnp")
+    cal.add_argument("--board", help="board layout JSON (default: the lab's four tags)")
+    cal.add_argument("--save", help="also write the calibration record to this file")
+    cal.add_argument("--report", metavar="DIR", help="write report.json, grid.png and error_map.png into DIR")
+    cal.set_defaults(handler=_run_calibrate)
+
+    intr = sub.add_parser("calibrate-intrinsics", help="camera intrinsics from checkerboard images")
+    intr.add_argument("images", nargs="+", metavar="IMAGE")
+    intr.add_argument("--pattern", default="9x6", help="inner corners, COLUMNSxROWS (default 9x6)")
+    intr.add_argument("--square", type=float, default=25.0, help="square size in mm (default 25)")
+    intr.add_argument("--factory", metavar="FRAME_DIR", help="a frame folder whose camera.json holds the factory K")
+    intr.set_defaults(handler=_run_calibrate_intrinsics)
     return parser
 
 

@@ -46,11 +46,6 @@ HOME = np.zeros(5)
 SLEEP = np.array([0.0, -1.80, 1.55, 0.8, 0.0])
 """Sleep pose (rad), Interbotix ``sleep_positions``."""
 
-GRIPPER_MIN_OPENING = 30.0
-"""Distance between the finger pads when fully closed (mm)."""
-GRIPPER_MAX_OPENING = 74.0
-"""Distance between the finger pads when fully open (mm)."""
-
 # Home-pose data in base_link coordinates (x forward, mm), Interbotix mr_descriptions scaled to mm.
 _M_BASE = transform(translation=(408.575, 0.0, 304.57))
 _SCREWS_BASE = np.array(

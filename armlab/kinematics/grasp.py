@@ -16,6 +16,7 @@ from armlab.kinematics.ik import solve_ik
 from armlab.kinematics.transforms import wrap_angle
 
 TOP_DOWN = math.pi / 2
+CUBE_PERIOD = math.pi / 2
 PITCH_STEP = math.radians(2.0)
 
 
@@ -37,16 +38,18 @@ class GraspPlan:
         return self.ok and abs(self.pitch - TOP_DOWN) < 1e-9
 
 
-def face_aligned_roll(heading: float, pitch: float, block_yaw: float) -> float:
-    """Wrist roll (rad) that lines the fingers up across a cube of ``block_yaw`` with the least rotation.
+def face_aligned_roll(heading: float, pitch: float, block_yaw: float, face_period: float = CUBE_PERIOD) -> float:
+    """Wrist roll (rad) that lines the fingers up along ``block_yaw`` (or a turn of it by ``face_period``) with
+    the least rotation.
 
     ``heading`` is the world direction from the waist axis to the block. The fingers' horizontal direction is
     (sin(pitch)·sin(roll), cos(roll)) in the heading frame, so for a face-normal direction α relative to the
-    heading the roll is atan2(cos α, sin(pitch)·sin α).
+    heading the roll is atan2(cos α, sin(pitch)·sin α). A cube's faces repeat every 90°; for a block that must be
+    taken across one pair of faces (an arch across its width) pass ``face_period`` = π.
     """
     best = None
-    for k in range(4):
-        alpha = block_yaw - heading + k * math.pi / 2
+    for k in range(round(2 * math.pi / face_period)):
+        alpha = block_yaw - heading + k * face_period
         roll = wrap_angle(math.atan2(math.cos(alpha), math.sin(pitch) * math.sin(alpha)))
         if best is None or abs(roll) < abs(best) - 1e-12:
             best = roll
@@ -62,8 +65,10 @@ def plan_grasp(
     geometry: ArmGeometry = RX200,
     min_pitch: float = 0.0,
     floor_z: float | None = 0.0,
+    face_period: float = CUBE_PERIOD,
 ) -> GraspPlan:
-    """Joint angles that put the tip at (x, y, z) mm across a cube of ``yaw`` rad.
+    """Joint angles that put the tip at (x, y, z) mm with the fingers along ``yaw`` rad (see
+    ``face_aligned_roll`` for ``face_period``).
 
     Tries straight down first, then tilts toward horizontal in 2° steps down to ``min_pitch``; the plan says
     which pitch it used. ``floor_z`` is passed to the IK.
@@ -76,7 +81,7 @@ def plan_grasp(
         pitches.append(min_pitch)
     first_reason = ""
     for pitch in pitches:
-        roll = face_aligned_roll(heading, pitch, yaw)
+        roll = face_aligned_roll(heading, pitch, yaw, face_period)
         result = solve_ik((x, y, z), pitch, roll, current=current, geometry=geometry, floor_z=floor_z)
         if result.ok:
             return GraspPlan(result.best, pitch, roll)

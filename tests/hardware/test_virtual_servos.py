@@ -236,11 +236,11 @@ def test_model_override_and_factory_sleep_pose(clock):
         assert port.openPort()
         bus = (port, PacketHandler(2.0))
         assert ok(bus[1].ping(port, 5)) == XM430_W350
-        assert read(bus, 4, 10, 1) == 0  # factory Drive Mode
-        assert read(bus, 4, 132, 4) == 4096 - 3058  # reversed by Interbotix, so mirrored in factory state
-        counts = [read(bus, i, 132, 4) for i in (1, 2, 6)]
+        assert read(bus, 4, 10, 1) == 1  # reversed as the Interbotix configuration leaves it in EEPROM
+        assert read(bus, 1, 10, 1) == 0
+        counts = [read(bus, i, 132, 4) for i in (1, 2, 4, 5, 6)]
         port.closePort()
-    assert counts == [2048, 875, 2048]
+    assert counts == [2048, 875, 3058, 2570, 2048]
 
 
 def test_read_write_and_the_firmware_write_checks(bus):
@@ -301,6 +301,8 @@ def test_shadow_follows_its_secondary_id_and_never_replies(chain, bus, clock):
 
 def test_reverse_mode_and_homing_offset_mirror_positions(chain, bus):
     elbow = chain.servo(4)
+    assert read(bus, 4, 132, 4) == 3058 and elbow.joint_angle() == pytest.approx(1.55, abs=1e-3)
+    assert write(bus, 4, 10, 1, 0) == 0
     assert read(bus, 4, 132, 4) == 1038 and elbow.joint_angle() == pytest.approx(-1.55, abs=1e-3)
     assert write(bus, 4, 10, 1, 1) == 0
     assert read(bus, 4, 132, 4) == 3058 and elbow.joint_angle() == pytest.approx(1.55, abs=1e-3)
@@ -453,7 +455,7 @@ def test_hand_guiding_only_with_torque_off(chain, bus):
     assert waist.joint_angle() == pytest.approx(0.5, abs=1e-9)
     before = shadow.joint_angle()
     shoulder.move_by_hand(-1.0)
-    assert shadow.joint_angle() - before == pytest.approx(-0.8, abs=1e-9)  # mirrored on the same joint
+    assert shadow.joint_angle() - before == pytest.approx(0.8, abs=1e-9)  # mirrored horn, reverse drive mode
     assert write(bus, 1, 64, 1, 1) == 0
     with pytest.raises(ArmLabError, match="servo 1 \\(waist\\)"):
         waist.move_by_hand(0.0)
@@ -480,7 +482,7 @@ def test_dropped_and_corrupted_replies_are_comm_errors_never_wrong_data(chain, b
         comm = sync.txRxPacket()
         outcomes.add(comm)
         if comm == COMM_SUCCESS:
-            assert [sync.getData(i, 132, 4) for i in (1, 2, 4)] == [2048, 875, 1038]
+            assert [sync.getData(i, 132, 4) for i in (1, 2, 4)] == [2048, 875, 3058]
     assert COMM_SUCCESS in outcomes and len(outcomes) > 1
     chain.set_reply_faults(drop=0.0)
     assert read(bus, 2, 132, 4) == 875

@@ -46,3 +46,12 @@ def test_unreachable_block_says_why():
     plan = plan_grasp(0.0, 650.0, 19.0)
     assert not plan.ok
     assert "no grasp" in plan.reason and "out of reach" in plan.reason
+
+
+def test_an_arch_is_taken_across_the_given_faces_only():
+    """With a 180° period the fingers follow the given yaw exactly (mod 180°), not a quarter turn of it."""
+    for yaw_deg in (10.0, 80.0, 100.0):
+        plan = plan_grasp(120.0, 230.0, 30.0, yaw=math.radians(yaw_deg), face_period=math.pi)
+        finger = fk_pox(plan.q)[:3, 1]
+        got = math.degrees(math.atan2(finger[1], finger[0])) % 180.0
+        assert min(abs(got - yaw_deg % 180), 180 - abs(got - yaw_deg % 180)) < 1e-6

@@ -343,19 +343,20 @@ RX200_MODELS = {1: XL430_W250, 2: XM430_W350, 3: XM430_W350, 4: XM430_W350, 5: X
 _SLEEP_POSE = {1: 0.0, 2: -1.80, 4: 1.55, 5: 0.8, 6: 0.0, 7: (CLOSED_ANGLE + OPEN_ANGLE) / 2.0}
 """Joint angles (rad) the arm rests at, as read once the Interbotix drive modes are configured."""
 _REVERSED_BY_INTERBOTIX = {3, 4, 5}
+DRIVE_MODE_ADDRESS = 10
 SHADOW_MECHANICAL_OFFSET = 6
 """Counts by which the shadow servo's horn sits off the ideal mirror of the shoulder servo's."""
 
 
 def rx200_chain(clock: Clock, models: dict[int, int] | None = None) -> VirtualServoChain:
-    """The seven RX200 servos (IDs 1-7) in factory state (EEPROM defaults), resting in the sleep pose.
+    """The seven RX200 servos (IDs 1-7) as an arm arrives from Interbotix, resting in the sleep pose.
 
     ``models`` overrides the model number per ID, e.g. ``{5: XM430_W350}`` for a lab arm with an XM430 wrist.
-    The shaft positions are such that, once the driver writes the Interbotix Drive Modes (reverse on IDs 3, 4
-    and 5), IDs 1, 2, 4, 5, 6 read the sleep pose [0, −1.80, 1.55, 0.8, 0] rad and the gripper reads half open.
-    With factory Drive Mode 0, IDs 4 and 5 read the negated angles. The shadow (ID 3) mirrors the shoulder with
-    a ``SHADOW_MECHANICAL_OFFSET``-count error, so with Drive Mode 1 and Homing Offset 0 it reads the shoulder
-    minus that offset, and start-up shadow calibration finds Homing Offset = −offset.
+    EEPROM holds the model defaults except Drive Mode, which is already reverse (1) on IDs 3, 4 and 5 as the
+    Interbotix configuration leaves it (EEPROM keeps it across power cycles); so IDs 1, 2, 4, 5, 6 read the
+    sleep pose [0, −1.80, 1.55, 0.8, 0] rad from the start and the gripper reads half open. The shadow mirrors
+    the shoulder with a ``SHADOW_MECHANICAL_OFFSET``-count error, so with Drive Mode 1 and Homing Offset 0 it
+    reads the shoulder minus that offset, and start-up shadow calibration finds Homing Offset = −offset.
     """
     chosen = {**RX200_MODELS, **(models or {})}
     shafts = {}
@@ -365,5 +366,8 @@ def rx200_chain(clock: Clock, models: dict[int, int] | None = None) -> VirtualSe
     mirror_total = 4096 + SHADOW_MECHANICAL_OFFSET
     shafts[3] = mirror_total - shafts[2]
     servos = [VirtualServo(i, chosen[i], shaft_position=shafts[i], name=RX200_JOINTS[i]) for i in sorted(shafts)]
+    for servo in servos:
+        if servo.id in _REVERSED_BY_INTERBOTIX:
+            servo.write(DRIVE_MODE_ADDRESS, bytes([1]))
     couple_mirrored(servos[1], servos[2], mirror_total)
     return VirtualServoChain(servos, clock)

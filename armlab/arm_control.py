@@ -1,0 +1,110 @@
+"""The arm-control thread: commands to the arm run in order on their own thread; e-stop overtakes them.
+
+Callers (the state machine, the GUI) never wait on the serial bus: ``submit`` queues a command and returns a
+``Command`` whose ``done``/``error`` they can poll. ``estop`` empties the queue and turns the torque off at
+once from the calling thread (the driver's e-stop takes the bus ahead of routine traffic).
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from armlab.errors import ArmLabError
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class Command:
+    """One queued arm command: its name, and once run, ``done`` with ``error`` (a message) or ``result``."""
+
+    name: str
+    action: Callable[[], object]
+    done: bool = False
+    error: str = ""
+    result: object = None
+    _event: threading.Event = field(default_factory=threading.Event, repr=False)
+
+    @property
+    def ok(self) -> bool:
+        return self.done and not self.error
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Block until the command has run (for headless tools and tests; the GUI polls ``done``)."""
+        return self._event.wait(timeout)
+
+    def _finish(self, error: str = "", result=None) -> None:
+        self.error, self.result, self.done = error, result, True
+        self._event.set()
+
+
+class ArmControl:
+    """Owns the arm driver's command side: a worker thread executing queued commands in order."""
+
+    def __init__(self, arm):
+        self.arm = arm
+        self._queue: queue.Queue[Command | None] = queue.Queue()
+        self._thread = threading.Thread(target=self._run, name="arm-control", daemon=True)
+        self._thread.start()
+
+    def submit(self, name: str, action: Callable[[], object]) -> Command:
+        """Queue ``action`` (a call on the arm); returns its Command at once."""
+        command = Command(name, action)
+        self._queue.put(command)
+        return command
+
+    def move(self, q, moving_time: float, accel_time: float) -> Command:
+        return self.submit("move", lambda: self.arm.set_positions(q, moving_time, accel_time))
+
+    def gripper_open(self, pressure: float = 0.5) -> Command:
+        return self.submit("open gripper", lambda: self.arm.gripper_open(pressure))
+
+    def gripper_close(self, pressure: float = 0.5) -> Command:
+        return self.submit("close gripper", lambda: self.arm.gripper_close(pressure))
+
+    def estop(self) -> str:
+        """Drop every queued command and turn the torque off now; returns an error message or ''."""
+        self._drain("cancelled by the emergency stop")
+        try:
+            self.arm.estop()
+        except ArmLabError as error:
+            log.exception("e-stop")
+            return str(error)
+        return ""
+
+    def cancel_pending(self, reason: str) -> None:
+        """Drop the commands not yet started (they finish with ``reason`` as their error)."""
+        self._drain(reason)
+
+    def close(self) -> None:
+        """Stop the worker after the commands already queued."""
+        self._queue.put(None)
+        self._thread.join(timeout=5.0)
+
+    def _drain(self, reason: str) -> None:
+        while True:
+            try:
+                command = self._queue.get_nowait()
+            except queue.Empty:
+                return
+            if command is None:
+                self._queue.put(None)
+                return
+            command._finish(error=reason)
+
+    def _run(self) -> None:
+        while True:
+            command = self._queue.get()
+            if command is None:
+                return
+            try:
+                command._finish(result=command.action())
+            except ArmLabError as error:
+                command._finish(error=str(error))
+            except Exception as error:  # a worker must never die: report and go on
+                log.exception("arm command %s failed", command.name)
+                command._finish(error=f"{command.name} failed unexpectedly: {error}")

@@ -1,0 +1,36 @@
+"""One-off simulated frames with their ground truth, for tests, benchmarks and offline tools (mm, rad)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armlab.hardware.camera import Frame
+from armlab.hardware.sim.render import CameraModel, Renderer, RenderResult, lab_camera
+from armlab.hardware.sim.world import BOARD_TAGS, World
+from armlab.kinematics.geometry import SLEEP
+
+
+def simulated_frame(objects=(), camera: CameraModel | None = None, camera_seed: int | None = None, joints=SLEEP,
+                    gripper_mm: float = 40.0, tags=BOARD_TAGS, noise: bool = True, seed: int = 3,
+                    **renderer_options) -> tuple[Frame, RenderResult]:
+    """A Frame of a world holding ``objects`` (arm at ``joints``) and the RenderResult it was made from.
+
+    ``camera`` defaults to the lab camera ``lab_camera(camera_seed)``; ``renderer_options`` go to ``Renderer``
+    (``lighting``, ``depth_bias_mm``, ``depth_scale``).
+    """
+    world = World(objects=objects, tags=tags)
+    model = camera or lab_camera(camera_seed)
+    result = Renderer(model, noise=noise, seed=seed, **renderer_options).render(world, joints, gripper_mm)
+    frame = Frame(result.color, result.depth, result.K, result.distortion, joints=np.asarray(joints, float),
+                  gripper_mm=gripper_mm)
+    return frame, result
+
+
+def ray_plane_points(result: RenderResult, pixels, plane_z: float) -> np.ndarray:
+    """Where the true camera rays through undistorted ``pixels`` (N×2) meet the plane z = ``plane_z`` (N×3)."""
+    pixels = np.asarray(pixels, dtype=float).reshape(-1, 2)
+    rays = np.column_stack([pixels, np.ones(len(pixels))]) @ np.linalg.inv(result.K).T
+    T = result.T_world_camera
+    origin, directions = T[:3, 3], rays @ T[:3, :3].T
+    scale = (plane_z - origin[2]) / directions[:, 2]
+    return origin + directions * scale[:, None]

@@ -1,0 +1,116 @@
+"""The simulated workcell: one clock, the RX200's virtual servo chain and the world, tied by a physics thread.
+
+The physics thread wakes every ``PHYSICS_PERIOD_S`` of virtual time, reads the servos' present angles (rad)
+and steps the world, so a grasp, a carried block or a collision follows whatever the driver commands over the
+pty. The world tells the gripper servo where a block stops its fingers.
+
+The angles are what each servo's Present Position reads, so until the driver has written the Interbotix Drive
+Modes (reverse on elbow and wrist_angle) those two read, and the world sees them, negated.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Sequence
+
+import numpy as np
+
+from armlab.clock import Clock, ScaledClock
+from armlab.hardware.sim.servos import rx200_chain
+from armlab.hardware.sim.world import BOARD_TAGS, ArmImperfections, SimObject, World, elevated_tags
+from armlab.kinematics.gripper import opening_from_angle
+
+log = logging.getLogger(__name__)
+
+ARM_SERVO_IDS = (1, 2, 4, 5, 6)
+"""Servo IDs of waist, shoulder, elbow, wrist_angle and wrist_rotate (ID 3 shadows the shoulder)."""
+GRIPPER_SERVO_ID = 7
+PHYSICS_PERIOD_S = 0.01
+"""Virtual seconds between physics steps (100 Hz)."""
+
+
+class Workcell:
+    """A simulated RX200 workcell: ``clock`` (a ScaledClock at real speed by default), ``chain`` (open its
+    ``port_name`` with the real dynamixel-sdk) and ``world``: the objects of ``scene``, the board tags and, for
+    ``tag_spots`` {tag id: (x, y, height) mm} (e.g. ``world.ELEVATED_TAG_SPOTS``), elevated tags on pedestals.
+    ``imperfections`` defaults to ``ArmImperfections.realistic(seed)``; ``servo_models`` as for ``rx200_chain``.
+    """
+
+    def __init__(
+        self,
+        clock: Clock | None = None,
+        scene: Sequence[SimObject] | None = None,
+        imperfections: ArmImperfections | None = None,
+        seed: int = 0,
+        tag_spots: dict[int, tuple[float, float, float]] | None = None,
+        servo_models: dict[int, int] | None = None,
+    ):
+        self.clock = clock if clock is not None else ScaledClock()
+        self.chain = rx200_chain(self.clock, servo_models)
+        self._arm = [self.chain.servo(i) for i in ARM_SERVO_IDS]
+        self._gripper = self.chain.servo(GRIPPER_SERVO_ID)
+        extra_tags, pedestals = elevated_tags(tag_spots) if tag_spots else ((), ())
+        self.world = World(
+            objects=[*pedestals, *(scene or ())],
+            tags=BOARD_TAGS + extra_tags,
+            imperfections=imperfections if imperfections is not None else ArmImperfections.realistic(seed),
+            gripper_servo=self._gripper,
+        )
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    @property
+    def port_name(self) -> str:
+        """Path of the virtual serial port the driver opens."""
+        return self.chain.port_name
+
+    def encoder_joints(self) -> tuple[np.ndarray, float]:
+        """(joint angles the servos report, rad; gripper servo angle, rad)."""
+        return np.array([s.joint_angle() for s in self._arm]), self._gripper.joint_angle()
+
+    def step(self) -> None:
+        """One physics update at the clock's present time."""
+        q, gripper = self.encoder_joints()
+        self.world.step(q, gripper, self.clock.now())
+
+    def arm_state(self) -> tuple[np.ndarray, float]:
+        """(true joint angles, rad, as the world sees the arm; finger opening, mm) for drawing the arm."""
+        q, gripper = self.encoder_joints()
+        return self.world.true_joints(q), opening_from_angle(gripper)
+
+    def start(self) -> Workcell:
+        """Open the servo port and start the physics thread (no-op when running)."""
+        if self._thread is None:
+            self.chain.start()
+            self._stop.clear()
+            self._thread = threading.Thread(target=self._run, name="workcell-physics", daemon=True)
+            self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        """Stop the physics thread and close the servo port for good (the port path is removed)."""
+        if self._thread is not None:
+            self._stop.set()
+            self._thread.join()
+            self._thread = None
+        self.chain.stop()
+
+    def __enter__(self) -> Workcell:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def _run(self) -> None:
+        """Step every ``PHYSICS_PERIOD_S``; a failing step is logged (once per distinct error) and skipped."""
+        last_error = ""
+        while not self._stop.is_set():
+            try:
+                self.step()
+                last_error = ""
+            except Exception as exc:
+                if repr(exc) != last_error:
+                    log.exception("workcell physics step failed; the world stays as it was")
+                last_error = repr(exc)
+            self.clock.sleep(PHYSICS_PERIOD_S)

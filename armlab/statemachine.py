@@ -1,0 +1,149 @@
+"""The station's one state machine: which behaviour runs, its status message, and the e-stop.
+
+A behaviour is a step routine (``armlab.routines``). ``tick()`` — called ~100 times a second by the GUI's timer,
+or in a loop by the headless runner — polls the current routine's wait and resumes it when the wait is over;
+nothing in a tick blocks on hardware. ``estop()`` acts at once from the caller's thread: it turns the torque
+off, abandons the routine and stays in ``estop`` until the arm is initialised again.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from enum import StrEnum
+
+from armlab.errors import ArmLabError
+from armlab.routines import Routine, Wait
+
+log = logging.getLogger(__name__)
+
+
+class State(StrEnum):
+    """The station's fixed states; each event runs in a state named after it (e.g. "pick_n_sort")."""
+
+    IDLE = "idle"
+    INITIALIZE = "initialize"
+    MANUAL = "manual"
+    ESTOP = "estop"
+    CALIBRATE = "calibrate"
+    DETECT = "detect"
+    TEACH = "teach"
+    REPEAT = "repeat"
+    CLICK_GRAB = "click_grab"
+    CLICK_PLACE = "click_place"
+    SLEEP = "sleep"
+
+
+Listener = Callable[[str, str], None]
+"""Called with (state, status message) whenever either changes."""
+
+
+class StateMachine:
+    """Runs one routine at a time for the station; thread-compatible only from its owner's thread, except
+    ``estop`` which may be called from any thread."""
+
+    def __init__(self, control, clock):
+        self.control = control
+        self.clock = clock
+        self.state: str = str(State.IDLE)
+        self.status: str = "Idle — waiting for input"
+        self._routine: Routine | None = None
+        self._wait: Wait | None = None
+        self._listeners: list[Listener] = []
+
+    # --- observers ------------------------------------------------------------------------------------------
+
+    def subscribe(self, listener: Listener) -> None:
+        self._listeners.append(listener)
+
+    def _set(self, state: str | None = None, status: str | None = None) -> None:
+        changed = False
+        if state is not None and state != self.state:
+            self.state, changed = state, True
+        if status is not None and status != self.status:
+            self.status, changed = status, True
+        if changed:
+            for listener in self._listeners:
+                listener(self.state, self.status)
+
+    def say(self, status: str) -> None:
+        """Show a status message without changing state (used by routines through their context)."""
+        self._set(status=status)
+
+    # --- running behaviours ---------------------------------------------------------------------------------
+
+    @property
+    def busy(self) -> bool:
+        return self._routine is not None
+
+    def start(self, state: str, routine: Routine | None, status: str) -> bool:
+        """Switch to ``state`` running ``routine`` (None: just the state, e.g. manual). Refused (False) during an
+        e-stop unless the state is ``initialize``; a running routine is abandoned first."""
+        state = str(state)
+        if self.state == State.ESTOP and state != State.INITIALIZE:
+            self._set(status="E-stop is on: initialise the arm first")
+            return False
+        self._abandon()
+        self._routine, self._wait = routine, None
+        self._set(state, status)
+        return True
+
+    def stop(self, status: str = "Stopped — idle") -> None:
+        """Abandon the current routine (not an e-stop: the arm keeps its torque and holds where it is)."""
+        if self.state == State.ESTOP:
+            return
+        self._abandon()
+        self.control.cancel_pending("stopped")
+        self._set(str(State.IDLE), status)
+
+    def estop(self, reason: str = "") -> None:
+        """Torque off on every servo now, drop the routine and all queued commands, stay in ``estop``."""
+        error = self.control.estop()
+        message = "EMERGENCY STOP — torque is off; support the arm, then Initialize to continue"
+        if reason:
+            message += f" ({reason})"
+        if error:
+            message += f"; warning: {error}"
+        self._abandon()
+        self._set(str(State.ESTOP), message)
+
+    def tick(self) -> None:
+        """Advance the current routine by at most one step."""
+        routine = self._routine
+        if routine is None:
+            return
+        try:
+            if self._wait is not None and not self._wait.over(self.clock.now()):
+                return
+            self._wait = routine.send(None)
+        except StopIteration as end:
+            self._routine, self._wait = None, None
+            self._set(None if self.state == State.MANUAL else str(State.IDLE), end.value or "Done — idle")
+        except ArmLabError as error:
+            log.info("routine in state %s stopped: %s", self.state, error)
+            self._routine, self._wait = None, None
+            self._set(str(State.IDLE), f"{self.state.replace('_', ' ').capitalize()} failed: {error}")
+        except Exception as error:  # never let a routine bug take the station down
+            log.exception("routine in state %s crashed", self.state)
+            self._routine, self._wait = None, None
+            self._set(str(State.IDLE), f"Internal error in {self.state}: {error} (details in the log)")
+
+    def run(self, state: str, routine: Routine, status: str = "", timeout: float = 600.0,
+            tick_period: float = 0.005) -> str:
+        """Run ``routine`` in ``state`` to its end on this thread (headless use), ticking every ``tick_period``
+        s of clock time; returns the final status. After ``timeout`` s of clock time it is abandoned."""
+        if not self.start(state, routine, status or state.replace("_", " ").capitalize()):
+            return self.status
+        deadline = self.clock.now() + timeout
+        while self.busy:
+            if self.clock.now() > deadline:
+                self.stop(f"{state} abandoned after {timeout:.0f} s")
+                break
+            self.tick()
+            self.clock.sleep(tick_period)
+        return self.status
+
+    def _abandon(self) -> None:
+        if self._routine is not None:
+            self._routine.close()
+        self._routine, self._wait = None, None

@@ -1,0 +1,127 @@
+"""The station's parts, built once at start-up: the arm, its control thread, the camera, the state machine,
+the calibration in force, and — in simulation — the workcell they run on.
+
+``build_simulated_station`` starts the built-in workcell (virtual servos over a pty, the world, the rendered
+camera) and drives it through the same driver and camera interface as the hardware; ``build_hardware_station``
+opens a U2D2 port and a RealSense (or a recording).
+"""
+
+from __future__ import annotations
+
+import logging
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from armlab.arm_control import ArmControl
+from armlab.clock import Clock, ScaledClock, WallClock
+from armlab.errors import ArmLabError
+from armlab.hardware.arm import RX200
+from armlab.hardware.camera import Camera
+from armlab.statemachine import StateMachine
+from armlab.vision.calibration import Calibration, load_calibration, save_calibration
+
+log = logging.getLogger(__name__)
+
+CALIBRATION_FILE = "calibration.json"
+
+
+@dataclass
+class Station:
+    """Everything the state machine and the GUI work with. ``workcell`` is None on real hardware."""
+
+    clock: Clock
+    arm: RX200
+    control: ArmControl
+    camera: Camera
+    machine: StateMachine
+    data_dir: Path
+    workcell: object | None = None
+    calibration: Calibration | None = None
+    calibration_note: str = ""
+    jobs: ThreadPoolExecutor = field(default_factory=lambda: ThreadPoolExecutor(2, thread_name_prefix="job"))
+
+    @property
+    def simulated(self) -> bool:
+        return self.workcell is not None
+
+    @property
+    def calibration_path(self) -> Path:
+        return self.data_dir / CALIBRATION_FILE
+
+    def run_job(self, function, *args) -> Future:
+        """Run slow work (calibration, detection, file I/O) off the caller's thread."""
+        return self.jobs.submit(function, *args)
+
+    def adopt_calibration(self, calibration: Calibration) -> None:
+        """Put a new calibration in force and save it (atomically) for the next start."""
+        self.calibration = calibration
+        save_calibration(self.calibration_path, calibration)
+
+    def load_saved_calibration(self) -> None:
+        """Load the saved calibration if there is one; a bad file is reported in ``calibration_note``."""
+        if not self.calibration_path.exists():
+            self.calibration_note = "not calibrated yet: press Calibrate"
+            return
+        try:
+            self.calibration = load_calibration(self.calibration_path)
+            self.calibration_note = f"calibration of {self.calibration.created} loaded"
+        except ArmLabError as error:
+            self.calibration_note = str(error)
+
+    def close(self) -> None:
+        """Stop everything in reverse order of start; safe to call twice."""
+        self.machine.stop("Closing")
+        self.jobs.shutdown(wait=False, cancel_futures=True)
+        self.control.close()
+        for part in (self.camera, self.arm):
+            try:
+                part.stop()
+            except Exception:
+                log.exception("stopping %s", part)
+        if self.workcell is not None:
+            self.workcell.stop()
+
+
+def _assemble(clock, arm, camera, data_dir, workcell=None) -> Station:
+    control = ArmControl(arm)
+    station = Station(clock=clock, arm=arm, control=control, camera=camera,
+                      machine=StateMachine(control, clock), data_dir=Path(data_dir), workcell=workcell)
+    station.load_saved_calibration()
+    return station
+
+
+def build_simulated_station(data_dir, scene=(), seed: int = 0, speed: float = 1.0, imperfections=None,
+                            camera_options: dict | None = None) -> Station:
+    """A station on the built-in workcell holding ``scene`` (SimObjects); its clock runs ``speed`` × real time."""
+    from armlab.hardware.sim.camera import SimCamera
+    from armlab.hardware.sim.workcell import Workcell
+
+    clock = ScaledClock(speed)
+    workcell = Workcell(clock=clock, scene=scene, imperfections=imperfections, seed=seed).start()
+    try:
+        arm = RX200(workcell.port_name, clock).start()
+    except BaseException:
+        workcell.stop()
+        raise
+    camera = SimCamera(workcell, seed=seed, **(camera_options or {}))
+    camera.start()
+    return _assemble(clock, arm, camera, data_dir, workcell)
+
+
+def build_hardware_station(data_dir, port: str, camera_source: str | None = None) -> Station:
+    """A station on a real RX200 at ``port`` and a RealSense (first found, by serial, or a .db3 recording)."""
+    from armlab.hardware.realsense import RealSenseCamera, RealSensePlayback
+
+    clock = WallClock()
+    if camera_source and camera_source.endswith(".db3"):
+        camera = RealSensePlayback(camera_source, real_time=True, loop=True)
+    else:
+        camera = RealSenseCamera(serial=camera_source, clock=clock)
+    camera.start()
+    try:
+        arm = RX200(port, clock).start()
+    except BaseException:
+        camera.stop()
+        raise
+    return _assemble(clock, arm, camera, data_dir)

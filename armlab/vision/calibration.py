@@ -1,0 +1,242 @@
+"""The camera calibration record: intrinsics, extrinsic, depth correction and bird's-eye view, with the
+pixel ↔ world maps they define, computed from one RGB-D frame of the board and kept as JSON (mm, rad).
+
+(u, v, d) → (x, y, z): undistort (u, v) to the normalised ray (xₙ, yₙ); correct the depth,
+d' = scale·d + offset; the camera-frame point is P_c = d'·(xₙ, yₙ, 1); the world point is
+P_w = T_world_camera · P_c = E⁻¹ · P_c. World → pixel is the reverse: P_c = E·P_w, then project with K and the
+lens distortion. A bird's-eye pixel goes back through H⁻¹ to the undistorted image, then through the lens
+distortion to the raw pixel where the depth is read.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from armlab.errors import BadFileError, CalibrationError
+from armlab.files import write_json_atomic
+from armlab.kinematics.transforms import invert
+from armlab.vision.apriltags import TagDetector
+from armlab.vision.board import DEFAULT_BOARD, BoardLayout
+from armlab.vision.camera_model import distort_normalised, project_points, sample_depth, undistort_pixels
+from armlab.vision.depth_correction import DepthCorrection, board_plane_depth, fit_depth_correction
+from armlab.vision.extrinsics import refine_with_points, solve_pnp, solve_rigid
+from armlab.vision.grid import GridCorners, find_grid_corners, visible_grid_points
+from armlab.vision.homography import BirdsEyeView, birdseye_view
+
+CALIBRATION_FORMAT = "armlab-calibration"
+CALIBRATION_VERSION = 1
+METHODS = ("pnp", "rigid")
+MIN_GRID_CORNERS = 20
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Everything needed to turn camera pixels and depth into world coordinates and back."""
+
+    K: np.ndarray
+    distortion: np.ndarray
+    width: int
+    height: int
+    T_camera_world: np.ndarray
+    depth: DepthCorrection = field(default_factory=DepthCorrection)
+    birdseye: BirdsEyeView | None = None
+    method: str = "pnp"
+    tags_used: tuple[int, ...] = ()
+    tags_rejected: tuple[int, ...] = ()
+    reprojection_error_px: float = 0.0
+    world_error_mm: float = 0.0
+    grid_rms_px: float = float("nan")
+    grid_corners: int = 0
+    created: str = ""
+
+    @property
+    def T_world_camera(self) -> np.ndarray:
+        return invert(self.T_camera_world)
+
+    def pixel_to_world(self, pixels, depth_mm) -> np.ndarray:
+        """World points (N×3, mm) of raw pixels (N×2) with their measured depths (N,, mm; 0 → NaN)."""
+        pixels = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
+        depth = self.depth.apply(np.asarray(depth_mm, dtype=np.float64).reshape(-1))
+        rays = undistort_pixels(pixels, self.K, self.distortion)
+        cam = np.concatenate([rays * depth[:, None], depth[:, None]], axis=1)
+        world = cam @ self.T_world_camera[:3, :3].T + self.T_world_camera[:3, 3]
+        world[depth <= 0] = np.nan
+        return world
+
+    def world_to_pixel(self, points) -> np.ndarray:
+        """Raw pixels (N×2) of world points (N×3, mm)."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        cam = pts @ self.T_camera_world[:3, :3].T + self.T_camera_world[:3, 3]
+        return project_points(cam, self.K, self.distortion)
+
+    def birdseye_to_pixel(self, view_pixels) -> np.ndarray:
+        """Raw camera pixels (N×2) of bird's-eye pixels (N×2)."""
+        undistorted = self.birdseye.view_to_image(view_pixels)
+        normalised = undistort_pixels(undistorted, self.K, None)
+        return distort_normalised(normalised, self.K, self.distortion)
+
+    def world_at_pixel(self, depth_mm_image: np.ndarray, pixel, radius: int = 2) -> np.ndarray | None:
+        """World point (3,) under one raw pixel using the median depth around it, or None without depth."""
+        d = sample_depth(depth_mm_image, pixel, radius)
+        if d <= 0:
+            return None
+        return self.pixel_to_world([pixel], [d])[0]
+
+
+def project_world(points, T_camera_world, K, distortion) -> np.ndarray:
+    """Raw pixels (N×2) of world points (N×3, mm) for a camera pose ``T_camera_world``."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    return project_points(pts @ T_camera_world[:3, :3].T + T_camera_world[:3, 3], K, distortion)
+
+
+def locate_grid(gray, depth_mm, T_camera_world, K, distortion, board: BoardLayout) -> GridCorners:
+    """The board's grid corners found in a grey image near where the camera pose projects them.
+
+    Where depth is available, corners whose depth does not show the bare board (a block, the arm) are skipped.
+    """
+    world = visible_grid_points(board)
+    predicted = project_world(world, T_camera_world, K, distortion)
+    board_ok = None
+    if depth_mm is not None and np.any(depth_mm > 0):
+        expected = board_plane_depth(predicted, T_camera_world, K, distortion)
+        measured = np.array([sample_depth(depth_mm, p) for p in predicted])
+        board_ok = (measured == 0) | (np.abs(measured - expected) < 0.03 * expected)
+    return find_grid_corners(gray, world, predicted, board_ok)
+
+
+def calibrate(frame, board: BoardLayout = DEFAULT_BOARD, method: str = "pnp", detector: TagDetector | None = None,
+              clock_time: str | None = None) -> Calibration:
+    """A full calibration from one frame: tags → extrinsic (PnP or rigid) → depth correction → bird's-eye view.
+
+    With PnP the pose is refined with every other grid corner seen on the board; the other half validates it
+    (``grid_rms_px``: how far the grid corners seen lie from where the calibration projects them).
+
+    Raises CalibrationError, naming what is wrong (missing tag IDs, no depth, inconsistent intrinsics); the
+    caller keeps its previous calibration.
+    """
+    if method not in METHODS:
+        raise CalibrationError(f"unknown calibration method {method!r}; use one of {METHODS}")
+    depth_mm = frame.depth_mm()
+    if not np.any(depth_mm > 0):
+        raise CalibrationError(
+            "the depth image is empty (all zeros); check the depth stream and calibrate again; the previous "
+            "calibration stays in force"
+        )
+    detector = detector or TagDetector()
+    detections = detector.detect(frame.color, ids=board.tag_ids)
+    if method == "pnp":
+        estimate = solve_pnp(detections, board, frame.K, frame.distortion)
+    else:
+        estimate = solve_rigid(detections, depth_mm, board, frame.K, frame.distortion)
+    gray = cv2.cvtColor(frame.color, cv2.COLOR_BGR2GRAY)
+    grid = locate_grid(gray, depth_mm, estimate.T_camera_world, frame.K, frame.distortion, board)
+    fit = np.arange(len(grid.world)) % 2 == 0
+    if method == "pnp" and fit.sum() >= MIN_GRID_CORNERS:
+        estimate = refine_with_points(estimate, detections, board, grid.world[fit], grid.measured[fit], frame.K,
+                                      frame.distortion)
+    held_out = GridCorners(grid.world[~fit], project_world(grid.world[~fit], estimate.T_camera_world, frame.K,
+                                                           frame.distortion), grid.measured[~fit])
+    correction = fit_depth_correction(
+        depth_mm, estimate.T_camera_world, frame.K, frame.distortion, board.extent_x, board.extent_y
+    )
+    return Calibration(
+        K=np.array(frame.K, dtype=float),
+        distortion=np.array(frame.distortion, dtype=float),
+        width=frame.width,
+        height=frame.height,
+        T_camera_world=estimate.T_camera_world,
+        depth=correction,
+        birdseye=birdseye_view(frame.K, estimate.T_camera_world, size=(frame.width, frame.height)),
+        method=estimate.method,
+        tags_used=estimate.tags_used,
+        tags_rejected=estimate.tags_rejected,
+        reprojection_error_px=estimate.reprojection_error_px,
+        world_error_mm=estimate.world_error_mm,
+        grid_rms_px=held_out.rms_px,
+        grid_corners=len(grid.world),
+        created=clock_time or dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
+    )
+
+
+def calibration_to_dict(cal: Calibration) -> dict:
+    """The JSON document of a calibration record (also what ``armlab calibrate`` prints)."""
+    view = cal.birdseye
+    return {
+        "format": CALIBRATION_FORMAT,
+        "version": CALIBRATION_VERSION,
+        "created": cal.created,
+        "method": cal.method,
+        "tags_used": list(cal.tags_used),
+        "tags_rejected": list(cal.tags_rejected),
+        "reprojection_error_px": cal.reprojection_error_px,
+        "world_error_mm": cal.world_error_mm,
+        "grid_rms_px": cal.grid_rms_px,
+        "grid_corners": cal.grid_corners,
+        "width": cal.width,
+        "height": cal.height,
+        "K": cal.K.tolist(),
+        "distortion": cal.distortion.tolist(),
+        "extrinsic": cal.T_camera_world.tolist(),
+        "depth_correction": {
+            "scale": cal.depth.scale,
+            "offset_mm": cal.depth.offset_mm,
+            "residual_mm": cal.depth.residual_mm,
+            "samples": cal.depth.samples,
+            "function": f"d_corrected = {cal.depth.scale:.6f} * d_measured {cal.depth.offset_mm:+.3f} mm",
+        },
+        "homography": None if view is None else view.H.tolist(),
+        "birdseye": None if view is None else {"size": list(view.size), "px_per_mm": view.px_per_mm,
+                                               "centre_mm": list(view.centre)},
+    }
+
+
+def calibration_from_dict(doc: dict) -> Calibration:
+    """Inverse of ``calibration_to_dict``; raises ValueError/KeyError/TypeError on a malformed document."""
+    if doc.get("format") != CALIBRATION_FORMAT or doc.get("version") != CALIBRATION_VERSION:
+        raise ValueError(f'expected "format": "{CALIBRATION_FORMAT}", "version": {CALIBRATION_VERSION}')
+    K = np.array(doc["K"], dtype=float)
+    E = np.array(doc["extrinsic"], dtype=float)
+    dist = np.array(doc["distortion"], dtype=float)
+    if K.shape != (3, 3) or E.shape != (4, 4) or dist.shape != (5,) or not np.all(np.isfinite(E)):
+        raise ValueError("K must be 3×3, extrinsic 4×4 and distortion 5 numbers")
+    if not np.allclose(E[:3, :3] @ E[:3, :3].T, np.eye(3), atol=1e-6):
+        raise ValueError("the extrinsic's rotation part is not a rotation")
+    dc = doc["depth_correction"]
+    view = None
+    if doc.get("homography") is not None:
+        be = doc["birdseye"]
+        view = BirdsEyeView(np.array(doc["homography"], dtype=float), tuple(int(v) for v in be["size"]),
+                            float(be["px_per_mm"]), tuple(float(v) for v in be["centre_mm"]))
+    return Calibration(
+        K=K, distortion=dist, width=int(doc["width"]), height=int(doc["height"]), T_camera_world=E,
+        depth=DepthCorrection(float(dc["scale"]), float(dc["offset_mm"]), float(dc.get("residual_mm", 0.0)),
+                              int(dc.get("samples", 0))),
+        birdseye=view, method=str(doc["method"]), tags_used=tuple(int(t) for t in doc["tags_used"]),
+        tags_rejected=tuple(int(t) for t in doc.get("tags_rejected", ())),
+        reprojection_error_px=float(doc["reprojection_error_px"]), world_error_mm=float(doc["world_error_mm"]),
+        grid_rms_px=float(doc.get("grid_rms_px", "nan")), grid_corners=int(doc.get("grid_corners", 0)),
+        created=str(doc.get("created", "")),
+    )
+
+
+def save_calibration(path: str | Path, cal: Calibration) -> None:
+    """Save a calibration record atomically as JSON."""
+    write_json_atomic(Path(path), calibration_to_dict(cal))
+
+
+def load_calibration(path: str | Path) -> Calibration:
+    """Load a calibration record; a missing, unreadable or invalid file raises BadFileError naming it."""
+    path = Path(path)
+    try:
+        return calibration_from_dict(json.loads(path.read_text()))
+    except FileNotFoundError as error:
+        raise BadFileError(f"calibration file {path} does not exist; calibrate first") from error
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        raise BadFileError(f"calibration file {path} is not a valid calibration ({error}); it was left untouched "
+                           "— calibrate again to replace it") from error

@@ -1,0 +1,133 @@
+"""The calibration report: the answers the lab handout asks for, as JSON and PNG images.
+
+- the extrinsic matrix of both methods (PnP and rigid transform) with their errors, the depth-correction
+  function, the (u, v, d) → (x, y, z) equations with the numbers filled in, and the homography;
+- ``grid.png``: the grid corners the calibration projects (red) over the ones seen in the image (green);
+- ``error_map.png``: the world-point error (mm) at every grid corner seen, as a heat map over the board in the
+  bird's-eye view (as the report's Fig. 2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from armlab.files import write_bytes_atomic, write_json_atomic
+from armlab.vision.calibration import Calibration, calibration_to_dict, locate_grid
+from armlab.vision.camera_model import sample_depth
+from armlab.vision.grid import GridCorners
+
+HEAT_MAP_MAX_MM = 10.0
+
+
+@dataclass(frozen=True)
+class GridErrors:
+    """Grid corners seen, with their reprojection error (px) and world-point error (mm) under a calibration."""
+
+    corners: GridCorners
+    world_error_mm: np.ndarray
+
+    @property
+    def rms_px(self) -> float:
+        return self.corners.rms_px
+
+    @property
+    def rms_mm(self) -> float:
+        return float(np.sqrt(np.nanmean(self.world_error_mm**2))) if len(self.world_error_mm) else float("nan")
+
+
+def grid_errors(frame, cal: Calibration, board) -> GridErrors:
+    """Every visible grid corner: where the image shows it vs where ``cal`` puts it, in px and in mm."""
+    gray = cv2.cvtColor(frame.color, cv2.COLOR_BGR2GRAY)
+    depth = frame.depth_mm()
+    corners = locate_grid(gray, depth, cal.T_camera_world, cal.K, cal.distortion, board)
+    measured_depth = np.array([sample_depth(depth, p) for p in corners.measured])
+    world = cal.pixel_to_world(corners.measured, measured_depth)
+    return GridErrors(corners, np.linalg.norm(world - corners.world, axis=1))
+
+
+def equations(cal: Calibration) -> dict[str, str]:
+    """The (u, v, d) → (x, y, z) chain with this calibration's numbers."""
+    K, E = cal.K, cal.T_camera_world
+    Einv = cal.T_world_camera
+    fmt = "[" + "; ".join(" ".join(f"{v:+.4f}" for v in row) for row in Einv) + "]"
+    lens = "(after removing lens distortion D = " + ", ".join(f"{v:+.5f}" for v in cal.distortion) + ")"
+    return {
+        "normalise": f"x_n = (u - {K[0, 2]:.2f}) / {K[0, 0]:.2f}, y_n = (v - {K[1, 2]:.2f}) / {K[1, 1]:.2f} {lens}",
+        "depth": f"d' = {cal.depth.scale:.6f} * d {cal.depth.offset_mm:+.3f} mm",
+        "camera_point": "[X_c, Y_c, Z_c] = d' * [x_n, y_n, 1]",
+        "world_point": f"[x, y, z, 1]^T = E^-1 [X_c, Y_c, Z_c, 1]^T with E^-1 = {fmt}",
+        "inverse": "[X_c, Y_c, Z_c, 1]^T = E [x, y, z, 1]^T; [u, v, 1]^T = K [X_c, Y_c, Z_c]^T / Z_c (plus distortion)",
+        "extrinsic_E": "[" + "; ".join(" ".join(f"{v:+.4f}" for v in row) for row in E) + "]",
+    }
+
+
+def grid_overlay(frame, errors: GridErrors) -> np.ndarray:
+    """The colour image with projected (red circles) and measured (green crosses) grid corners."""
+    out = frame.color.copy()
+    for p in errors.corners.predicted:
+        cv2.circle(out, (int(round(p[0])), int(round(p[1]))), 5, (0, 0, 255), 1, cv2.LINE_AA)
+    for p in errors.corners.measured:
+        cv2.drawMarker(out, (int(round(p[0])), int(round(p[1]))), (0, 200, 0), cv2.MARKER_CROSS, 8, 1)
+    cv2.putText(out, f"grid RMS {errors.rms_px:.2f} px, {errors.rms_mm:.2f} mm ({len(errors.world_error_mm)} corners)",
+                (20, 30), cv2.FONT_HERSHEY_SIMPLEX, 0.8, (0, 0, 255), 2, cv2.LINE_AA)
+    return out
+
+
+def error_heat_map(cal: Calibration, errors: GridErrors, board) -> np.ndarray:
+    """A bird's-eye heat map of the world-point error at the grid corners (blue 0 mm … red ≥ 10 mm)."""
+    view = cal.birdseye
+    w, h = view.size
+    image = np.full((h, w, 3), 40, np.uint8)
+    pitch = board.grid_pitch * view.px_per_mm
+    for point, error in zip(errors.corners.world, errors.world_error_mm, strict=True):
+        if not np.isfinite(error):
+            continue
+        u, v, _ = view.world_to_view @ np.array([point[0], point[1], 1.0])
+        level = np.uint8(min(255, 255 * error / HEAT_MAP_MAX_MM))
+        bgr = cv2.applyColorMap(np.array([[level]], np.uint8), cv2.COLORMAP_JET)[0, 0]
+        half = int(pitch / 2)
+        top_left = (int(u) - half, int(v) - half)
+        bottom_right = (int(u) + half, int(v) + half)
+        cv2.rectangle(image, top_left, bottom_right, tuple(int(c) for c in bgr), -1)
+    bar = cv2.applyColorMap(np.linspace(0, 255, w - 200).astype(np.uint8)[None].repeat(20, 0), cv2.COLORMAP_JET)
+    image[h - 40 : h - 20, 100 : w - 100] = bar
+    cv2.putText(image, "0 mm", (40, h - 24), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 1, cv2.LINE_AA)
+    cv2.putText(image, f"{HEAT_MAP_MAX_MM:.0f} mm", (w - 90, h - 24), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255),
+                1, cv2.LINE_AA)
+    cv2.putText(image, f"world-point error at the grid corners, RMS {errors.rms_mm:.2f} mm", (20, 30),
+                cv2.FONT_HERSHEY_SIMPLEX, 0.8, (255, 255, 255), 2, cv2.LINE_AA)
+    return image
+
+
+def write_report(folder, frame, cal: Calibration, board, alternatives: dict[str, Calibration]) -> dict:
+    """Write ``report.json``, ``grid.png`` and ``error_map.png`` into ``folder``; returns the JSON document.
+
+    ``alternatives`` are calibrations of the same frame by other methods, compared in the report.
+    """
+    folder = Path(folder)
+    errors = grid_errors(frame, cal, board)
+    document = {
+        "format": "armlab-calibration-report",
+        "version": 1,
+        "calibration": calibration_to_dict(cal),
+        "equations": equations(cal),
+        "grid_validation": {"corners": int(len(errors.world_error_mm)), "rms_px": errors.rms_px,
+                            "rms_mm": errors.rms_mm, "max_mm": float(np.nanmax(errors.world_error_mm))
+                            if len(errors.world_error_mm) else None},
+        "methods": {
+            name: {"extrinsic": other.T_camera_world.tolist(), "reprojection_error_px": other.reprojection_error_px,
+                   "world_error_mm": other.world_error_mm, "grid_rms_mm": grid_errors(frame, other, board).rms_mm}
+            for name, other in alternatives.items()
+        },
+        "images": {"grid": "grid.png", "error_map": "error_map.png"},
+    }
+    images = {"grid.png": grid_overlay(frame, errors), "error_map.png": error_heat_map(cal, errors, board)}
+    for name, image in images.items():
+        _, png = cv2.imencode(".png", image)
+        write_bytes_atomic(folder / name, png.tobytes())
+    write_json_atomic(folder / "report.json", document)
+    return document

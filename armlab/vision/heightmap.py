@@ -1,0 +1,85 @@
+"""Per-pixel maps that turn a depth image into world coordinates with one multiply-add (world frame, mm).
+
+For a raw pixel (u, v) with undistorted ray r = (xₙ, yₙ, 1) and world direction D = R_wc·r, a measured depth d
+(mm) gives the world point P = C + (scale·d + offset)·D (``Calibration`` explains the correction), so each world
+coordinate is linear in d: x = A_x(u, v)·d + B_x(u, v), and the same for y and z. The ray also meets a plane
+z = h at x = C_x + (h − C_z)·D_x/D_z (likewise y), which places a region's outline exactly once its height is
+known. The maps cost ~0.3 s per calibration and are cached on its values.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from armlab.vision.calibration import Calibration
+
+CACHE_SIZE = 4
+
+
+@dataclass(frozen=True, eq=False)
+class WorldMaps:
+    """3×H×W float32 maps, one plane per world axis: (x, y, z) = A·d + B for depth d in mm; ``slope`` (H×W×2)
+    holds the ray slopes D_x/D_z, D_y/D_z; ``camera_centre`` C (3,) mm."""
+
+    A: np.ndarray
+    B: np.ndarray
+    slope: np.ndarray
+    camera_centre: np.ndarray
+
+    def height(self, depth_mm: np.ndarray, region: tuple[slice, slice] | None = None) -> np.ndarray:
+        """World z (mm) of every pixel of ``depth_mm`` (float32, the whole image or the crop ``region``).
+
+        Pixels without depth come out as B_z, far below the board; test ``depth_mm > 0`` for validity.
+        """
+        window = region or (slice(None), slice(None))
+        return cv2.add(cv2.multiply(self.A[2][window], depth_mm), self.B[2][window])
+
+    def points(self, depth_mm: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """World points (N×3, mm) of the pixels (rows, cols) whose depths (N,, mm) are given."""
+        return (self.A[:, rows, cols] * np.asarray(depth_mm, np.float32) + self.B[:, rows, cols]).T
+
+    def on_plane(self, rows, cols, z: float) -> np.ndarray:
+        """World (x, y) (N×2, mm) where the rays of pixels (rows, cols) meet the plane at height ``z``."""
+        return self.camera_centre[:2] + (z - self.camera_centre[2]) * self.slope[rows, cols]
+
+
+def _build(cal: Calibration) -> WorldMaps:
+    us, vs = np.meshgrid(np.arange(cal.width, dtype=np.float64), np.arange(cal.height, dtype=np.float64))
+    pixels = np.column_stack([us.ravel(), vs.ravel()]).reshape(-1, 1, 2)
+    if np.any(cal.distortion):
+        rays = cv2.undistortPoints(pixels, cal.K, cal.distortion).reshape(-1, 2)
+    else:
+        K = cal.K
+        rays = (pixels.reshape(-1, 2) - (K[0, 2], K[1, 2])) / (K[0, 0], K[1, 1])
+    T = cal.T_world_camera
+    D = np.column_stack([rays, np.ones(len(rays))]) @ T[:3, :3].T
+    centre = T[:3, 3]
+    A = (cal.depth.scale * D).T.reshape(3, cal.height, cal.width).astype(np.float32)
+    B = (centre + cal.depth.offset_mm * D).T.reshape(3, cal.height, cal.width).astype(np.float32)
+    slope = (D[:, :2] / D[:, 2:3]).reshape(cal.height, cal.width, 2).astype(np.float32)
+    return WorldMaps(np.ascontiguousarray(A), np.ascontiguousarray(B), slope, centre)
+
+
+_CACHE: OrderedDict[bytes, WorldMaps] = OrderedDict()
+
+
+def _key(cal: Calibration) -> bytes:
+    numbers = np.concatenate([cal.K.ravel(), cal.distortion.ravel(), cal.T_camera_world.ravel(),
+                              [cal.depth.scale, cal.depth.offset_mm, cal.width, cal.height]])
+    return numbers.astype(np.float64).tobytes()
+
+
+def world_maps(cal: Calibration) -> WorldMaps:
+    """The maps of a calibration, built once and cached on its intrinsics, extrinsic and depth correction."""
+    key = _key(cal)
+    maps = _CACHE.get(key)
+    if maps is None:
+        maps = _CACHE[key] = _build(cal)
+        while len(_CACHE) > CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    _CACHE.move_to_end(key)
+    return maps

@@ -1,0 +1,77 @@
+"""Where to look for blocks: the board's pixels minus the arm's silhouette (raw image, uint8 masks 255/0).
+
+The board mask is the board rectangle (z = 0) projected through the calibration, cached per calibration. The
+arm's silhouette is its volume (``arm_shape.arm_solids`` at the frame's joint angles), each solid grown by a
+margin and projected; an occluded block is left out rather than half seen.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+import cv2
+import numpy as np
+
+from armlab.kinematics.arm_shape import arm_solids
+from armlab.vision.board import BoardLayout
+from armlab.vision.calibration import Calibration
+
+CYLINDER_SIDES = 16
+CACHE_SIZE = 4
+_BOARD_CACHE: OrderedDict[bytes, np.ndarray] = OrderedDict()
+
+
+def board_mask(cal: Calibration, board: BoardLayout) -> np.ndarray:
+    """Pixels whose ray meets the board rectangle (read-only, cached per calibration and board extents)."""
+    key = np.concatenate([cal.T_camera_world.ravel(), cal.K.ravel(), cal.distortion.ravel(),
+                          [*board.extent_x, *board.extent_y, cal.width, cal.height]]).tobytes()
+    mask = _BOARD_CACHE.get(key)
+    if mask is None:
+        (x0, x1), (y0, y1) = board.extent_x, board.extent_y
+        edge = np.linspace(0.0, 1.0, 21)[:-1]
+        outline = np.vstack([np.column_stack([x0 + (x1 - x0) * edge, np.full(edge.size, y0)]),
+                             np.column_stack([np.full(edge.size, x1), y0 + (y1 - y0) * edge]),
+                             np.column_stack([x1 - (x1 - x0) * edge, np.full(edge.size, y1)]),
+                             np.column_stack([np.full(edge.size, x0), y1 - (y1 - y0) * edge])])
+        pixels = cal.world_to_pixel(np.column_stack([outline, np.zeros(len(outline))]))
+        mask = np.zeros((cal.height, cal.width), np.uint8)
+        cv2.fillPoly(mask, [np.round(pixels).astype(np.int32)], 255)
+        mask.setflags(write=False)
+        _BOARD_CACHE[key] = mask
+        while len(_BOARD_CACHE) > CACHE_SIZE:
+            _BOARD_CACHE.popitem(last=False)
+    return mask
+
+
+def _solid_points(solid, margin_mm: float) -> np.ndarray:
+    """World points (N×3) on the hull of a solid grown by ``margin_mm``."""
+    hx, hy, hz = np.asarray(solid.half_extents, float) + margin_mm
+    if solid.kind == "cylinder":
+        a = np.linspace(0.0, 2.0 * np.pi, CYLINDER_SIDES, endpoint=False)
+        ring = np.column_stack([hx * np.cos(a), hx * np.sin(a)])
+        local = np.vstack([np.column_stack([ring, np.full(len(ring), s * hz)]) for s in (-1.0, 1.0)])
+    else:
+        local = np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    return local @ solid.pose[:3, :3].T + solid.pose[:3, 3]
+
+
+def arm_mask(cal: Calibration, joints, gripper_mm: float | None, margin_mm: float) -> np.ndarray:
+    """Pixels the arm covers at ``joints`` (5, rad), every solid grown by ``margin_mm``."""
+    solids = arm_solids(np.asarray(joints, float), 30.0 if gripper_mm is None else float(gripper_mm))
+    points = [_solid_points(s, margin_mm) for s in solids]
+    pixels = cal.world_to_pixel(np.vstack(points))
+    mask = np.zeros((cal.height, cal.width), np.uint8)
+    start = 0
+    for p in points:
+        hull = cv2.convexHull(np.round(pixels[start : start + len(p)]).astype(np.int32))
+        cv2.fillConvexPoly(mask, hull, 255)
+        start += len(p)
+    return mask
+
+
+def region_of_interest(cal: Calibration, board: BoardLayout, joints, gripper_mm, margin_mm: float) -> np.ndarray:
+    """The board minus the arm (without joint angles the arm cannot be placed and nothing is cut out)."""
+    board_pixels = board_mask(cal, board)
+    if joints is None:
+        return board_pixels
+    return cv2.bitwise_and(board_pixels, cv2.bitwise_not(arm_mask(cal, joints, gripper_mm, margin_mm)))
