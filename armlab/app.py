@@ -14,7 +14,7 @@ import numpy as np
 
 from armlab import __version__
 from armlab.errors import ArmLabError
-from armlab.kinematics import HOME, SLEEP, fk_pox, pose_from_T
+from armlab.kinematics import fk_pox, pose_from_T
 from armlab.kinematics.grasp import plan_grasp
 from armlab.kinematics.ik import solve_ik
 
@@ -31,16 +31,57 @@ def _pose_record(q) -> dict:
 
 
 def _run_station(args: argparse.Namespace) -> int:
-    """Until the window exists, the station reports the arm's reference poses."""
-    print(f"ArmLab Station {__version__}: the station window is not part of this version yet.")
-    print("Gripper tip (world frame, mm; ZYZ Euler angles, deg):")
-    for name, q in (("home", HOME), ("sleep", SLEEP)):
-        pose = _pose_record(q)
-        print(
-            f"  {name:5s}  x {pose['x_mm']:+9.3f}  y {pose['y_mm']:+9.3f}  z {pose['z_mm']:+9.3f}"
-            f"   φ θ ψ {pose['zyz_deg'][0]:+8.3f} {pose['zyz_deg'][1]:+8.3f} {pose['zyz_deg'][2]:+8.3f}"
-        )
+    """Open the station window (hardware when found, else the simulated workcell)."""
+    if args.camera and args.sim:
+        raise ArmLabError("--camera chooses the RealSense for the real arm; leave out --sim to use it")
+    from armlab.gui.startup import run
+
+    return run(args)
+
+
+def _add_station_arguments(parser: argparse.ArgumentParser) -> None:
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--sim", action="store_true", help="run on the simulated workcell even if hardware is present")
+    mode.add_argument("--port", help="the arm's serial port (e.g. /dev/ttyDXL); default: find the U2D2")
+    parser.add_argument("--camera", metavar="SERIAL_OR_RECORDING",
+                        help="RealSense serial number or a .db3 recording (default: the first RealSense)")
+    parser.add_argument("--scene", default="pick_n_sort:1", metavar="NAME[:LEVEL]",
+                        help="simulated scene, e.g. line_em_up:2 (default pick_n_sort:1)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the simulated scene (default 0)")
+    parser.add_argument("--data-dir", metavar="DIR", help="where calibration, frames and recordings go "
+                                                          "(default: the per-user data folder)")
+
+
+def _run_install_launcher(args: argparse.Namespace) -> int:
+    from armlab.gui.launcher import install_launcher
+
+    for path in install_launcher(args.applications_dir, args.desktop_dir):
+        print(f"wrote {path}")
     return 0
+
+
+def _add_launcher_command(sub) -> None:
+    launcher = sub.add_parser("install-launcher", help="add ArmLab Station to the applications menu and desktop")
+    launcher.add_argument("--applications-dir", metavar="DIR",
+                          help="default: ~/.local/share/applications")
+    launcher.add_argument("--desktop-dir", metavar="DIR", help="default: the desktop folder (XDG)")
+    launcher.set_defaults(handler=_run_install_launcher)
+
+
+def _run_doctor(args: argparse.Namespace) -> int:
+    from armlab.hardware.doctor import Check, render, run_arm_checks
+    from armlab.hardware.realsense import run_camera_checks
+
+    checks = run_arm_checks(args.port)
+    checks += [Check(c.name, "ok" if c.ok else "problem", c.detail, c.fix) for c in run_camera_checks()]
+    print(render(checks))
+    return 0 if all(c.ok for c in checks) else 1
+
+
+def _add_doctor_command(sub) -> None:
+    doctor = sub.add_parser("doctor", help="check the U2D2, the servos and the RealSense, with fixes")
+    doctor.add_argument("--port", help="serial port to check (default: find the U2D2)")
+    doctor.set_defaults(handler=_run_doctor)
 
 
 def _run_fk(args: argparse.Namespace) -> int:
@@ -130,7 +171,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="armlab", description="ArmLab Station for the Interbotix RX200.")
     parser.add_argument("--version", action="version", version=f"armlab {__version__}")
     parser.set_defaults(handler=_run_station)
+    _add_station_arguments(parser)
     sub = parser.add_subparsers(title="commands")
+    _add_launcher_command(sub)
+    _add_doctor_command(sub)
 
     fk = sub.add_parser("fk", help="gripper tip pose for five joint angles (deg)")
     fk.add_argument("joints_deg", type=float, nargs=5, metavar="ANGLE")
@@ -159,6 +203,10 @@ def build_parser() -> argparse.ArgumentParser:
     intr.add_argument("--square", type=float, default=25.0, help="square size in mm (default 25)")
     intr.add_argument("--factory", metavar="FRAME_DIR", help="a frame folder whose camera.json holds the factory K")
     intr.set_defaults(handler=_run_calibrate_intrinsics)
+    from armlab.vision.detect_command import add_detect_parser
+    add_detect_parser(sub)
+    from armlab.tasks.event_command import add_event_parser
+    add_event_parser(sub)
     return parser
 
 

@@ -8,7 +8,7 @@ the bus path and not the profile's ramp), and CPU time / wall time of the driver
 and both (% of one core) while moving; then the time ``estop()`` takes, in mid-move, to have torque off
 confirmed by all seven servos. Exits 1 when the rate is below 100 Hz (to 0.1 Hz) or the driver uses ≥ 50 % of a core.
 
-usage: python benchmarks/bus.py [--seconds S] [--period P]
+usage: python benchmarks/bus.py [--seconds S] [--period P] [--faults F --latency-ms L]
 """
 
 from __future__ import annotations
@@ -34,10 +34,15 @@ MOTION_WINDOW_S = 0.3
 """How long after a command the benchmark watches for the first moving state."""
 
 
-def serve_chain() -> None:
-    """Child process: run the virtual chain in real time, print its port, serve until stdin closes."""
+def serve_chain(faults: float) -> None:
+    """Child process: run the virtual chain in real time, print its port, serve until stdin closes.
+
+    ``faults`` is the fraction of replies spoiled, half dropped and half corrupted, from after start-up.
+    """
     with rx200_chain(WallClock()) as chain:
         print(chain.port_name, flush=True)
+        sys.stdin.readline()
+        chain.set_reply_faults(drop=faults / 2, corrupt=faults / 2, seed=1)
         sys.stdin.read()
 
 
@@ -72,9 +77,9 @@ def estop_time(arm: RX200, clock: WallClock, goal: np.ndarray) -> float:
     return elapsed
 
 
-def run(seconds: float, period: float) -> int:
+def run(seconds: float, period: float, faults: float, latency_ms: float | None) -> int:
     child = subprocess.Popen(
-        [sys.executable, os.path.abspath(__file__), "--serve-chain"],
+        [sys.executable, os.path.abspath(__file__), "--serve-chain", "--faults", str(faults)],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         text=True,
@@ -82,9 +87,10 @@ def run(seconds: float, period: float) -> int:
     try:
         port = child.stdout.readline().strip()
         clock = WallClock()
-        with RX200(port, clock) as arm:
-            arm.next_state()
-            first = arm.state
+        with RX200(port, clock, latency_ms=latency_ms) as arm:
+            child.stdin.write("start faults\n")
+            child.stdin.flush()
+            first = arm.next_state()
             wall0, cpu0, chain0 = time.perf_counter(), time.process_time(), process_cpu_seconds(child.pid)
             latencies, misses = [], 0
             moves = 0
@@ -119,7 +125,11 @@ def run(seconds: float, period: float) -> int:
         ("CPU, both", f"{100 * (driver_cpu + chain_cpu):.1f} % of a core", ""),
     ]
     width = max(len(r[0]) for r in rows)
-    print(f"RX200 driver on the virtual chain, {wall:.1f} s real time, a move every {period:g} s")
+    print(
+        f"RX200 driver on the virtual chain, {wall:.1f} s real time, a move every {period:g} s, "
+        f"{100 * faults:g} % of replies dropped or corrupted, "
+        f"reply timeouts sized for a {arm.bus.timeout_latency_ms:g} ms adapter latency"
+    )
     for name, value, target in rows:
         print(f"  {name:<{width}}  {value:>22}  {target}")
     failed = []
@@ -137,12 +147,14 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0, help="how long to command moves (s)")
     parser.add_argument("--period", type=float, default=1.0, help="time between moves (s)")
+    parser.add_argument("--faults", type=float, default=0.0, help="fraction of replies dropped or corrupted")
+    parser.add_argument("--latency-ms", type=float, help="adapter latency for reply timeouts (default: sysfs/16)")
     parser.add_argument("--serve-chain", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.serve_chain:
-        serve_chain()
+        serve_chain(args.faults)
         return 0
-    return run(args.seconds, args.period)
+    return run(args.seconds, args.period, args.faults, args.latency_ms)
 
 
 if __name__ == "__main__":

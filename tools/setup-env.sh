@@ -33,7 +33,7 @@ armlab_system_packages() {
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
     armlab_say "installing system packages: $missing"
     # shellcheck disable=SC2086
-    { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $missing; } >/dev/null \
+    { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $missing; } >/dev/null 2>&1 \
       || armlab_say "could not install $missing; install them with apt-get and run again"
   else
     armlab_say "missing system packages: $missing"
@@ -54,7 +54,7 @@ armlab_make_venv() {
     rm -rf "$armlab_venv"
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
       armlab_say "installing python3-venv"
-      { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-venv; } >/dev/null
+      { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-venv; } >/dev/null 2>&1
       "$py" -m venv "$armlab_venv" || return 1
     else
       armlab_say "cannot create a virtual environment; install it with: sudo apt-get install python3-venv"

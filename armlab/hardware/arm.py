@@ -94,7 +94,7 @@ MOTION_START, MOTION_LENGTH = 126, 12
 GRIPPER_PWM_LOWER, GRIPPER_PWM_UPPER = 150, 350
 """Interbotix gripper effort range: PWM = lower + pressure·(upper − lower)."""
 GRIPPER_LIMIT_MARGIN_MM = 0.5
-"""The gripper counts as at a finger limit within this distance of 30 mm / 74 mm."""
+"""The gripper counts as at a finger limit within this distance (mm) of MIN_OPENING / MAX_OPENING."""
 GRIPPER_STALL_SPEED = 0.05
 """Gripper servo speed (rad/s) below which it is standing still."""
 GRIPPER_STALL_TIME = 0.15
@@ -107,6 +107,8 @@ MISSING_AFTER_FAILURES = 5
 """Consecutive failed state reads after which each servo is pinged to name the missing one."""
 FRESH_STATE_PERIODS = 5
 """A state younger than this many read periods counts as the measured position for command checks."""
+STATE_WAIT_PERIODS = 50
+"""How many read periods a command waits for a fresh state when the latest is older than that."""
 CATCH_UP_PERIODS = 10
 """A read cycle that overran (retries after a lost reply) is made up by reading back to back, at most this many."""
 
@@ -509,10 +511,12 @@ class RX200:
             raise HardwareError("command refused: torque is off; turn torque on first.")
 
     def measured_positions(self) -> np.ndarray:
-        """The arm's joint angles (rad): the latest state if fresh, else read from the servos now."""
+        """The arm's joint angles (rad): the latest state if fresh, else the next one (or a read if stopped)."""
         state = self._state
         if state is not None and self.clock.now() - state.timestamp <= FRESH_STATE_PERIODS * self.state_period:
             return state.positions.copy()
+        if self._thread is not None:
+            return self.next_state(timeout=STATE_WAIT_PERIODS * self.state_period).positions.copy()
         data = self.bus.sync_read(ARM_IDS, 132, 4)
         return np.array([position_to_radians(data[sid]["Present_Position"]) for sid in ARM_IDS])
 
@@ -676,11 +680,11 @@ class RX200:
         return self._gripper_status == "holding" and opening is not None and min_mm <= opening <= max_mm
 
     def gripper_open(self, pressure: float = 0.5) -> None:
-        """Open with PWM 150 + pressure·200 (pressure 0…1); stops by itself at 74 mm or on a stall."""
+        """Open with PWM 150 + pressure·200 (pressure 0…1); stops by itself fully open or on a stall."""
         self._gripper_command(+1, pressure)
 
     def gripper_close(self, pressure: float = 0.5) -> None:
-        """Close with PWM −(150 + pressure·200); stops at 30 mm, or holds (PWM 0) when it stalls on a block."""
+        """Close with PWM −(150 + pressure·200); stops fully closed, or (PWM 0) when it stalls on a block."""
         self._gripper_command(-1, pressure)
 
     def _gripper_command(self, direction: int, pressure: float) -> None:

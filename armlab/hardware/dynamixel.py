@@ -166,10 +166,12 @@ class _PortHandler(sdk.PortHandler):
     def __init__(self, port_name: str, latency_ms: float):
         super().__init__(port_name)
         self.latency_ms = latency_ms
+        self.last_timeout_ms = 0.0
 
     def setPacketTimeout(self, packet_length):  # noqa: N802 (SDK name)
         self.packet_start_time = self.getCurrentTime()
         self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_ms + 2.0
+        self.last_timeout_ms = self.packet_timeout
 
     def readPort(self, length):  # noqa: N802 (SDK name)
         if self.ser.in_waiting == 0:
@@ -178,9 +180,8 @@ class _PortHandler(sdk.PortHandler):
                 select.select([self.ser.fileno()], [], [], remaining_ms / 1000.0)
         return self.ser.read(length)
 
-    def drain(self) -> None:
-        """Wait until the line is quiet (a late reply has finished arriving), then discard the input."""
-        quiet_ms = self.latency_ms + DRAIN_QUIET_MS
+    def drain(self, quiet_ms: float) -> None:
+        """Wait until the line has been quiet for ``quiet_ms`` (late replies have arrived), then discard the input."""
         waited_ms = 0.0
         while waited_ms < DRAIN_MAX_MS:
             ready, _, _ = select.select([self.ser.fileno()], [], [], quiet_ms / 1000.0)
@@ -223,12 +224,14 @@ class DynamixelBus:
         self.names = dict(names or {})
         self.retries = retries
         self.latency_ms = latency_ms
+        self.timeout_latency_ms = SDK_LATENCY_MS
+        """The adapter latency (ms) the reply timeouts of the open port are sized for."""
         self.models: dict[int, int] = {}
         self._packet = _PACKET
         self._port: _PortHandler | None = None
         self._lost = False
-        self._dirty = False
-        """A transaction failed: late reply bytes may still arrive and must be drained first."""
+        self._drain_ms = 0.0
+        """After a failed transaction: how long (ms) the line must be quiet before the next request."""
         self._lock = _BusLock()
         self._sync_reads: dict[tuple, sdk.GroupSyncRead] = {}
 
@@ -237,7 +240,8 @@ class DynamixelBus:
     def open(self) -> DynamixelBus:
         """Open the port at the bus baud rate; raises ServoError naming the port and what to do."""
         latency = self.latency_ms if self.latency_ms is not None else usb_latency_ms(self.port_name)
-        port = _PortHandler(self.port_name, SDK_LATENCY_MS if latency is None else latency)
+        self.timeout_latency_ms = SDK_LATENCY_MS if latency is None else latency
+        port = _PortHandler(self.port_name, self.timeout_latency_ms)
         port.baudrate = self.baudrate  # openPort() opens at this rate (False if the SDK does not offer it)
         try:
             opened = port.openPort()
@@ -252,7 +256,7 @@ class DynamixelBus:
         with self._lock.hold(urgent=True):
             self._port = port
             self._lost = False
-            self._dirty = False
+            self._drain_ms = 0.0
             self._sync_reads.clear()
         return self
 
@@ -359,22 +363,30 @@ class DynamixelBus:
             self.check_open()
             port = self._port
             try:
-                if replies and self._dirty:
-                    port.drain()
-                    self._dirty = False
+                if replies and self._drain_ms:
+                    port.drain(self._drain_ms)
+                    self._drain_ms = 0.0
                 out = call()
+                if replies and out[1] == sdk.COMM_SUCCESS and port.ser.in_waiting:
+                    out = (out[0], sdk.COMM_RX_CORRUPT, out[2])  # bytes beyond the replies: out of step
                 if out[1] != sdk.COMM_SUCCESS:
                     if not os.path.exists(self.port_name):
                         raise self._lost_error()
-                    self._dirty = True
+                    self._drain_ms = self._quiet_after(out[1])
             except _IO_ERRORS as exc:
                 port.is_using = False
                 raise self._lost_error(exc) from exc
             except IndexError:  # the SDK indexing into a status packet shorter than it expects
                 port.is_using = False
-                self._dirty = True
+                self._drain_ms = self._quiet_after(sdk.COMM_RX_CORRUPT)
                 return None, sdk.COMM_RX_CORRUPT, 0
             return out
+
+    def _quiet_after(self, result: int) -> float:
+        """Silence (ms) to wait for after a failure. A bad packet has arrived with its neighbours; a missing one
+        may still come, so after a timeout the line must stay quiet as long as a whole reply timeout."""
+        quiet = self._port.latency_ms + DRAIN_QUIET_MS
+        return max(quiet, self._port.last_timeout_ms) if result == sdk.COMM_RX_TIMEOUT else quiet
 
     def _transact(
         self,
@@ -511,8 +523,15 @@ class DynamixelBus:
                 for servo_id in ids:
                     group.addParam(servo_id)
                 self._sync_reads[key] = group
+
+        def attempt():
+            result = group.txRxPacket()
+            if result == sdk.COMM_SUCCESS and any(len(group.data_dict[i]) != length for i in ids):
+                result = sdk.COMM_RX_CORRUPT  # a reply to some other request
+            return None, result, 0
+
         for _ in range(1 + self.retries):
-            _, result, _ = self._io(lambda: (None, group.txRxPacket(), 0))
+            _, result, _ = self._io(attempt)
             if result not in _TRANSIENT:
                 break
         if result != sdk.COMM_SUCCESS:

@@ -13,6 +13,7 @@ aligned, its colour and depth frames share frame numbers, and its first pair is 
 from __future__ import annotations
 
 import contextlib
+import datetime
 import logging
 import threading
 from collections.abc import Iterable
@@ -474,7 +475,11 @@ class RealSensePlayback(Camera):
                 f"cannot play {self.path}: it is not a readable RealSense .db3 recording ({_reason(e)})"
             ) from e
         device = profile.get_device()
-        device.as_playback().set_real_time(self.real_time)
+        playback = device.as_playback()
+        playback.set_real_time(self.real_time)
+        if not self.real_time:
+            # Frames may already have gone by between the start and the switch out of real time; start over.
+            playback.seek(datetime.timedelta(0))
         streams = {s.stream_type() for s in profile.get_streams()}
         missing = [n for n, s in (("colour", rs.stream.color), ("depth", rs.stream.depth)) if s not in streams]
         if missing:
@@ -484,7 +489,7 @@ class RealSensePlayback(Camera):
         self._K, self._distortion = intrinsics_arrays(color_profile.get_intrinsics())
         self._ours = _info(device, rs.camera_info.product_line) == RECORDING_PRODUCT_LINE
         self._align = None if self._ours else rs.align(rs.stream.color)
-        self._playback = device.as_playback()
+        self._playback = playback
         self._stopped = rs.playback_status.stopped
         self._pipeline = pipeline
 

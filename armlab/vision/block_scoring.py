@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 MATCH_RADIUS_MM = 15.0
@@ -84,3 +85,16 @@ def match_blocks(blocks, tops: list[TruthTop]) -> tuple[list[Match], list[TruthT
                              yaw_error_deg(b.yaw_deg, t.obj.yaw)))
     matches += [Match(b, None) for i, b in enumerate(blocks) if i not in used_b]
     return matches, [t for j, t in enumerate(tops) if j not in used_t]
+
+
+def top_face_visible(obj, result, label: int, share: float = 0.9) -> bool:
+    """True when at least ``share`` of the pixels of the object's top face, projected with the true (undistorted)
+    camera of a render ``result`` (K, T_world_camera, labels), carry the object's ``label`` (not the arm's)."""
+    poly = np.column_stack([obj.footprint, np.full(len(obj.footprint), obj.top)])
+    T = np.linalg.inv(result.T_world_camera)
+    cam = poly @ T[:3, :3].T + T[:3, 3]
+    uv = (cam[:, :2] / cam[:, 2:3]) @ np.diag([result.K[0, 0], result.K[1, 1]]) + result.K[:2, 2]
+    mask = np.zeros(result.labels.shape, np.uint8)
+    cv2.fillConvexPoly(mask, np.round(uv).astype(np.int32), 1)
+    inside = result.labels[mask > 0]
+    return inside.size > 0 and float(np.mean(inside == label)) >= share

@@ -4,7 +4,8 @@ Depth gives the geometry, colour the class:
 
 1. region of interest: the board minus the arm's silhouette at the frame's joint angles (``workspace``);
 2. world height of every pixel from the cached per-calibration maps (``heightmap``); pixels more than
-   ``min_height_mm`` above the board form patches;
+   ``min_height_mm`` above the board form patches (found at half resolution, then worked on at full
+   resolution in a window around each);
 3. in each patch, flat top faces are segmented by height (``top_faces``), split where one flat face holds two
    colours or is a row of equal squares (touching blocks), and measured in mm;
 4. a face is a block when it is a square of a block's size standing at a height a stack of blocks can reach;
@@ -13,9 +14,10 @@ Depth gives the geometry, colour the class:
    face's height and the block's size.
 
 Only the top of a stack is visible from above: each column is reported as its top block with ``stack_level``
-= the number of blocks under it. Faces partly hidden by the arm or under a higher face (the rim of a large
-block carrying a small one) are not reported. The result depends only on the frame: a still scene gives the
-same detections frame after frame (``block_tracker`` smooths a live stream).
+= the number of blocks under it. Faces under a higher face (the rim of a large block carrying a small one) are
+not reported, nor faces cut by the arm's silhouette unless they still measure as a whole block. The result
+depends only on the frame: a still scene gives the same detections frame after frame (``block_tracker``
+smooths a live stream).
 """
 
 from __future__ import annotations
@@ -36,10 +38,28 @@ from armlab.vision.workspace import region_of_interest
 
 KINDS = ("cylinder", "triangle", "arch", "semicircle", "other")
 """Distractor kinds."""
+MIN_PATCH_PX = 16
+"""Smallest bounding box (half-resolution px²) of a patch standing above the board that is looked at."""
 MIN_CORE_PX = 12
 """Smallest flat core (px) that seeds a face."""
-RIM_MIN_PX = 80
-"""Pixels one small block's height below a small top face, just outside it, that show a larger block under it."""
+RING_PX = 16
+SQUARE_3, SQUARE_5 = np.ones((3, 3), np.uint8), np.ones((5, 5), np.uint8)
+RING_KERNEL = np.ones((2 * RING_PX + 1, 2 * RING_PX + 1), np.uint8)
+SLOPED_SHARE = 0.1
+"""Sloped pixels beside a face, as a share of its own, that make it a semicircle's top (a cube's sides are
+vertical: their points lie on its outline)."""
+LOW_TOP_RATIO = 0.8
+"""A face standing lower than this share of its width is the flat crown of a semicircle (a cube is as tall
+as it is wide)."""
+SLOPE_CHECK_BELOW_MM = 30.0
+"""Faces lower than this are checked for sloped surroundings (a semicircle's top stands ≤ 22 mm high)."""
+"""How far around a face (px) its surroundings are examined: far enough to see a rim two blocks down."""
+RIM_MIN_PX = 40
+"""Pixels whole small blocks' heights below a small top face, just outside it, that show a large block's rim."""
+RIM_OUTSIDE_MM = (1.5, 10.0)
+RIM_PREFERENCE_MM = 2.0
+"""How much worse (mm) a stack with a rim may fit a top face's height and still be preferred to one without."""
+"""How far outside a small top face a large block's rim lies ((38 − 25) / 2 mm, ± stacking offsets)."""
 
 
 @dataclass(frozen=True)
@@ -59,12 +79,13 @@ class DetectionConfig:
     min_height_mm: float = 10.0
     flat_range_mm: float = 5.0
     band_mm: float = 3.0
-    arm_margin_mm: float = 12.0
-    min_face_mm2: float = 120.0
+    arm_margin_mm: float = 5.0
+    min_face_mm2: float = 60.0
     size_tolerance_mm: float = 6.0
     stack_tolerance_mm: float = 9.0
     max_aspect: float = 1.3
-    min_fill: float = 0.86
+    min_fill: float = 0.7
+    min_corner_ratio: float = 1.15
 
 
 @dataclass(frozen=True)
@@ -137,24 +158,50 @@ def detect_blocks(frame, calibration: Calibration | None, config: DetectionConfi
     if (frame.width, frame.height) != (calibration.width, calibration.height):
         raise CalibrationError(f"the calibration is for {calibration.width}×{calibration.height} images, the frame "
                                f"is {frame.width}×{frame.height}; calibrate this camera mode")
-    depth = frame.depth_mm()
-    if not np.any(depth):
+    raw = np.asarray(frame.depth)
+    if not raw.any():
         raise HardwareError("the depth image is empty (all zeros); check the depth stream — blocks are found by "
                             "their height")
+    to_mm = np.float32(frame.depth_scale * 1000.0)
     maps = world_maps(calibration)
     roi = region_of_interest(calibration, config.board, frame.joints, frame.gripper_mm, config.arm_margin_mm)
-    height = maps.height(depth)
-    standing = ((height > config.min_height_mm) & (depth > 0)).astype(np.uint8)
-    standing &= roi
-    n, _, stats, _ = cv2.connectedComponentsWithStats(standing, connectivity=8)
+    coarse_raw = raw[::2, ::2]
+    coarse = maps.coarse_height(coarse_raw.astype(np.float32) * to_mm)
+    standing = cv2.bitwise_and(cv2.compare(coarse, config.min_height_mm, cv2.CMP_GT), roi[::2, ::2])
+    standing = cv2.bitwise_and(standing, cv2.compare(coarse_raw, 0, cv2.CMP_GT))
+    contours, _ = cv2.findContours(standing, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     faces = []
-    for i in range(1, n):
-        x, y, w, h, area = stats[i]
-        if area < 30:
+    for contour in contours:
+        x, y, w, h = cv2.boundingRect(contour)
+        if w * h < MIN_PATCH_PX:
             continue
-        window = (slice(max(y - 4, 0), y + h + 4), slice(max(x - 4, 0), x + w + 4))
-        faces += _patch_faces(window, height, depth, roi, config, maps, frame.color)
-    return _classify(faces, config, frame.color)
+        half = (slice(max(y - RING_PX // 2, 0), y + h + RING_PX // 2),
+                slice(max(x - RING_PX // 2, 0), x + w + RING_PX // 2))
+        window = (slice(2 * half[0].start, 2 * half[0].stop), slice(2 * half[1].start, 2 * half[1].stop))
+        depth = raw[window].astype(np.float32) * to_mm
+        patch = np.zeros((half[0].stop - half[0].start, half[1].stop - half[1].start), np.uint8)
+        cv2.drawContours(patch, [contour], -1, 1, cv2.FILLED, offset=(-half[1].start, -half[0].start))
+        patch = cv2.dilate(cv2.resize(patch, None, fx=2, fy=2, interpolation=cv2.INTER_NEAREST), SQUARE_3)
+        patch = patch[: depth.shape[0], : depth.shape[1]] > 0
+        crop = _Crop(window, depth, maps.height(depth, window), roi[window] > 0, patch)
+        faces += _patch_faces(crop, config, maps, frame.color)
+    return _classify(faces, config)
+
+
+@dataclass(frozen=True, eq=False)
+class _Crop:
+    """One patch's window of the image (full-resolution slices), its depth and world height (mm), the region
+    of interest and the patch's own pixels there (bool)."""
+
+    window: tuple[slice, slice]
+    depth: np.ndarray
+    height: np.ndarray
+    inside: np.ndarray
+    patch: np.ndarray
+
+    @property
+    def origin(self) -> tuple[int, int]:
+        return self.window[0].start, self.window[1].start
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,132 +213,152 @@ class _Candidate:
     color: str
     color_confidence: float
     sloped: bool
-    rim: bool
+    rim_drop: float | None
     clipped: bool
 
 
-def _patch_faces(window, height, depth, roi, config, maps: WorldMaps, color) -> list[_Candidate]:
-    """The measured faces in one crop of the image."""
-    z = height[window]
-    inside = roi[window] > 0
-    valid = (depth[window] > 0) & (z > config.min_height_mm) & inside
-    holes = ((depth[window] == 0) & inside).astype(np.uint8)
-    smooth = smoothed_height(z, valid)
+def _patch_faces(crop: _Crop, config: DetectionConfig, maps: WorldMaps, color) -> list[_Candidate]:
+    """The measured faces of one patch."""
+    z = crop.height
+    valid = (crop.depth > 0) & (z > config.min_height_mm) & crop.inside
+    holes = (crop.depth == 0) & crop.inside
+    smooth = smoothed_height(z, valid & crop.patch)
     flat = flat_pixels(smooth, config.flat_range_mm)
     n, labels = cv2.connectedComponents(flat, connectivity=4)
-    origin = (window[0].start, window[1].start)
-    converted = config.colors.convert(color[window])
-    cores = [labels == i for i in range(1, n)]
-    cores = sorted((m for m in cores if np.count_nonzero(m) >= MIN_CORE_PX), key=lambda m: -float(np.median(z[m])))
-    taken = np.zeros(z.shape, np.uint8)
+    bgr = color[crop.window]
+    counts = np.bincount(labels.ravel(), minlength=n)
+    heights = np.bincount(labels.ravel(), weights=smooth.ravel(), minlength=n) / np.maximum(counts, 1)
+    cores = [labels == i for i in sorted(range(1, n), key=lambda i: -heights[i]) if counts[i] >= MIN_CORE_PX]
+    color_labels = np.full(z.shape, -1, np.int8)
+    taken = np.zeros(z.shape, bool)
     faces = []
     for core_mask in cores:
-        parts = _split_by_color(core_mask, converted, config.colors)
+        core_labels = config.colors.labels(config.colors.convert(bgr[core_mask]))
+        color_labels[core_mask] = core_labels
+        parts = _split_by_color(core_mask, color_labels, np.bincount(core_labels + 1, minlength=2)[1:])
+        claimed = np.logical_or.reduce(parts)
         for part in parts:
-            z_face = float(np.median(z[part]))
-            others = np.logical_or.reduce([p for p in parts if p is not part], initial=np.zeros_like(part))
-            mask = grow_face(part.astype(np.uint8), smooth, holes, z_face, config.band_mm) & ~(taken | others)
-            face = measure_face(mask.astype(np.uint8), part.astype(np.uint8), origin, z_face, maps)
+            z_face = float(smooth[part].sum() / max(np.count_nonzero(part), 1))
+            grown = grow_face(part.view(np.uint8), smooth, valid, holes, z_face, config.band_mm) > 0
+            mask = grown & ~taken & (part | ~claimed)
+            face = measure_face(mask.view(np.uint8), part.view(np.uint8), crop.origin, z_face, maps)
             if face is None or face.area < config.min_face_mm2:
                 continue
-            taken |= mask.astype(np.uint8)
-            surroundings = _Surroundings(window, valid, flat, inside, maps, depth)
-            faces += [_candidate(f, surroundings, color, config) for f in _split_row(face, config, maps)]
+            taken |= mask
+            faces += [_candidate(f, crop, valid, flat, maps, bgr, color_labels, config)
+                      for f in _split_row(face, config, maps)]
     return faces
 
 
-def _split_by_color(core: np.ndarray, converted: np.ndarray, colors: ColorTable) -> list[np.ndarray]:
+def _split_by_color(core: np.ndarray, color_labels: np.ndarray, counts: np.ndarray) -> list[np.ndarray]:
     """The core, or its parts of different colours when two colours each hold a quarter of it (touching
-    blocks of equal height)."""
-    parts = []
-    total = np.count_nonzero(core)
-    for name in colors.names:
-        part = core & (colors.mask(converted, name) > 0)
-        if np.count_nonzero(part) >= 0.25 * total:
-            part = cv2.morphologyEx(part.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
-            parts.append(part)
-    return parts if len(parts) > 1 else [core]
+    blocks of equal height); ``counts`` holds the core's pixels per colour class."""
+    several = np.flatnonzero(counts >= 0.25 * counts.sum())
+    if len(several) < 2:
+        return [core]
+    return [cv2.morphologyEx((core & (color_labels == index)).view(np.uint8), cv2.MORPH_OPEN, SQUARE_3) > 0
+            for index in several]
 
 
 def _split_row(face: Face, config: DetectionConfig, maps: WorldMaps) -> list[Face]:
-    """A face that is a row of n equal block-sized squares (touching blocks of one colour), split into n."""
+    """A face that is a row of n equal block-sized squares (touching blocks of one colour), split into n
+    measured anew."""
     width, length = face.width, face.length
     n = round(length / width) if width > 0 else 1
     block_edge = min((config.large_mm, config.small_mm), key=lambda e: abs(e - width))
     if n < 2 or abs(width - block_edge) > config.size_tolerance_mm or abs(length / n - width) > 0.08 * width:
         return [face]
-    axis = face.long_axis
-    rows, cols = face.pixels
-    along = (maps.on_plane(rows, cols, face.z) - face.centre) @ axis
-    core_rows, core_cols = face.core
-    core_along = (maps.on_plane(core_rows, core_cols, face.z) - face.centre) @ axis
-    step = length / n
-    extent = np.array([step, width]) if face.extent[0] >= face.extent[1] else np.array([width, step])
+    axis, step = face.long_axis, length / n
+    r0, c0 = face.origin
+
+    def along(mask):
+        rows, cols = np.nonzero(mask)
+        return rows, cols, (maps.on_plane(rows + r0, cols + c0, face.z) - face.centre) @ axis / step + n / 2.0
+
+    rows, cols, slot = along(face.mask)
+    core_rows, core_cols, core_slot = along(face.core)
     parts = []
     for k in range(n):
-        offset = (k - (n - 1) / 2.0) * step
-        sel, core_sel = np.abs(along - offset) < step / 2, np.abs(core_along - offset) < step / 2 - 3.0
-        parts.append(Face(face.z, face.outline, (rows[sel], cols[sel]), (core_rows[core_sel], core_cols[core_sel]),
-                          face.centre + offset * axis, extent, face.yaw, face.fill))
+        mask, core = np.zeros(face.mask.shape, np.uint8), np.zeros(face.core.shape, np.uint8)
+        inside, core_inside = (slot >= k) & (slot < k + 1), np.abs(core_slot - k - 0.5) < 0.5 - 3.0 / step
+        mask[rows[inside], cols[inside]] = 1
+        core[core_rows[core_inside], core_cols[core_inside]] = 1
+        part = measure_face(mask, core, face.origin, face.z, maps)
+        if part is not None:
+            parts.append(part)
     return parts
 
 
-@dataclass(frozen=True, eq=False)
-class _Surroundings:
-    """A crop's masks (valid depth above the board, flat, inside the region of interest) and the frame's depth."""
-
-    window: tuple[slice, slice]
-    valid: np.ndarray
-    flat: np.ndarray
-    inside: np.ndarray
-    maps: WorldMaps
-    depth: np.ndarray
-
-
-def _candidate(face: Face, around: _Surroundings, color, config: DetectionConfig) -> _Candidate:
-    """Colour the face from its interior and look at the pixels up to 7 px around it."""
-    rows, cols = face.core
-    if len(rows) < 10:
-        rows, cols = face.pixels
-    name, confidence = config.colors.classify(color[rows, cols])
-    r0, c0 = around.window[0].start, around.window[1].start
-    mask = np.zeros(around.valid.shape, np.uint8)
-    mask[face.pixels[0] - r0, face.pixels[1] - c0] = 1
-    near = cv2.dilate(mask, np.ones((9, 9), np.uint8)) > 0
-    ring = (cv2.dilate(mask, np.ones((15, 15), np.uint8)) > 0) & (mask == 0) & around.valid
-    clipped = bool(np.any(near & ~around.inside))
+def _candidate(face: Face, crop: _Crop, valid, flat, maps: WorldMaps, bgr, color_labels, config) -> _Candidate:
+    """Colour the face from its interior and look at the pixels up to ``RING_PX`` around it: for sloped
+    surfaces when it is low enough to be a semicircle's top, for a rim when it is a small block on others."""
+    inner = face.core if np.count_nonzero(face.core) >= 10 else face.mask
+    name, confidence = config.colors.classify(bgr[inner], color_labels[inner])
+    mask = face.mask.view(np.uint8)
+    rows, cols = np.flatnonzero(face.mask.any(axis=1)), np.flatnonzero(face.mask.any(axis=0))
+    box = crop.inside[max(rows[0] - 2, 0) : rows[-1] + 3, max(cols[0] - 2, 0) : cols[-1] + 3]
+    clipped = not box.all() and bool(np.any((cv2.dilate(mask, SQUARE_5) > 0) & ~crop.inside))
+    check_slope = face.z < SLOPE_CHECK_BELOW_MM
+    small_on_top = face.z > config.small_mm + config.stack_tolerance_mm and face.length < (
+        config.large_mm + config.small_mm) / 2.0
+    if not (check_slope or small_on_top):
+        return _Candidate(face, name, confidence, False, None, clipped)
+    ring = (cv2.dilate(mask, RING_KERNEL) > 0) & (mask == 0) & valid
     fr, fc = np.nonzero(ring)
-    fr, fc = fr + r0, fc + c0
-    points = around.maps.points(around.depth[fr, fc], fr, fc)
+    r0, c0 = crop.origin
+    points = maps.points(crop.depth[fr, fc], fr + r0, fc + c0)
     a = face.yaw
     local = (points[:, :2] - face.centre) @ np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
     outside = np.max(np.abs(local) - face.extent / 2.0, axis=1)
     drop = face.z - points[:, 2]
-    not_flat = around.flat[fr - r0, fc - c0] == 0
-    sloped = (not_flat & (outside > 3.0) & (drop > config.band_mm) & (drop < 15.0)).sum() > 0.3 * len(face.pixels[0])
-    rim = ((outside > 1.5) & (outside < 9.0) & (np.abs(drop - config.small_mm) < 5.0)).sum() >= RIM_MIN_PX
-    return _Candidate(face, name, confidence, bool(sloped), bool(rim), clipped)
+    sloping = (flat[fr, fc] == 0) & (outside > 2.0) & (outside < 12.0) & (drop > config.band_mm) & (drop < 22.0)
+    sloped = check_slope and np.count_nonzero(sloping) > SLOPED_SHARE * mask.sum()
+    rim = _rim_drop(outside, drop, config) if small_on_top else None
+    return _Candidate(face, name, confidence, bool(sloped), rim, clipped)
 
 
-def _stack_level(c: _Candidate, size: str, config: DetectionConfig) -> tuple[int, float] | None:
+def _rim_drop(outside: np.ndarray, drop: np.ndarray, config: DetectionConfig) -> float | None:
+    """How far below a small top face the rim of a large block shows around it (mm; None when none does).
+
+    Between them lie only small blocks, so the rim is searched at whole multiples of a small block's height.
+    """
+    beside = (outside > RIM_OUTSIDE_MM[0]) & (outside < RIM_OUTSIDE_MM[1])
+    k = np.rint(drop[beside] / config.small_mm)
+    k = k[(k >= 1) & (np.abs(drop[beside] - k * config.small_mm) < 5.0)].astype(np.int64)
+    found = np.flatnonzero(np.bincount(k, minlength=2) >= RIM_MIN_PX)
+    return float(found[0] * config.small_mm) if len(found) else None
+
+
+def _stack_level(c: _Candidate, size: str, supports: list[_Candidate], config: DetectionConfig
+                 ) -> tuple[int, float] | None:
     """Blocks under a top face and the height mismatch (mm); None when no stack reaches the face's height.
 
-    Larger blocks lie under smaller ones: under a large block only large ones; under a small one a large
-    block when its rim shows around it, otherwise small ones first (38 + 38 + 25 mm and 4 × 25 mm differ by
-    only a millimetre, so the rim decides).
+    Larger blocks lie under smaller ones: under a large block only large ones; under a small one small ones
+    down to the large block whose rim shows around it (seen beside the face, or measured as a supporting
+    face), large ones below that. Height alone cannot tell 38 + 38 + 25 mm from 4 × 25 mm (1 mm apart), so a
+    rim that fits the height within ``RIM_PREFERENCE_MM`` of the best wins.
     """
-    edge = config.large_mm if size == "large" else config.small_mm
-    below = c.face.z - edge
-    options = []
-    for n_large in range(9):
-        for n_small in range(9):
-            if size == "large" and n_small:
-                continue
-            if size == "small" and below > config.stack_tolerance_mm and (n_small == 0) != c.rim:
-                continue
-            error = abs(below - n_large * config.large_mm - n_small * config.small_mm)
-            options.append((error, n_large + n_small))
-    error, level = min(options)
+    z = c.face.z
+    if size == "large":
+        options = [(round((z - config.large_mm) / config.large_mm), 0, None)]
+    else:
+        drops = {c.rim_drop} if c.rim_drop is not None else set()
+        for s in supports:
+            k = round((z - s.face.z) / config.small_mm)
+            if k >= 1 and abs(z - s.face.z - k * config.small_mm) < 5.0:
+                drops.add(k * config.small_mm)
+        options = [(0, round((z - config.small_mm) / config.small_mm), None)]
+        options += [(round((z - d) / config.large_mm), round(d / config.small_mm) - 1, d) for d in sorted(drops)]
+    top = config.large_mm if size == "large" else config.small_mm
+    scored = []
+    for n_large, n_small, rim in options:
+        if n_large < 0 or n_small < 0:
+            continue
+        error = abs(z - top - n_small * config.small_mm - n_large * config.large_mm)
+        scored.append((error - (RIM_PREFERENCE_MM if rim is not None else 0.0), error, n_large + n_small))
+    if not scored:
+        return None
+    _, error, level = min(scored)
     return None if error > config.stack_tolerance_mm else (level, error)
 
 
@@ -299,13 +366,14 @@ def _kind(c: _Candidate, config: DetectionConfig) -> str:
     """``cube`` or a distractor kind from the face's shape and surroundings."""
     face = c.face
     aspect = face.length / max(face.width, 1e-6)
-    if c.sloped:
+    crown = face.z < LOW_TOP_RATIO * face.width and face.length < config.large_mm + 2 * config.size_tolerance_mm
+    if c.sloped or crown:
         return "semicircle"
-    if face.fill < 0.65:
+    if face.fill < config.min_fill:
         return "triangle"
     if aspect >= config.max_aspect:
         return "arch" if face.length < 2.2 * config.large_mm else "other"
-    if face.fill < config.min_fill:
+    if face.corners < config.min_corner_ratio:
         return "cylinder" if face.width < config.large_mm + config.size_tolerance_mm else "other"
     edge = (face.width + face.length) / 2.0
     if min(abs(edge - config.large_mm), abs(edge - config.small_mm)) > config.size_tolerance_mm:
@@ -313,18 +381,21 @@ def _kind(c: _Candidate, config: DetectionConfig) -> str:
     return "cube"
 
 
-def _classify(candidates: list[_Candidate], config: DetectionConfig, color) -> Detections:
+def _classify(candidates: list[_Candidate], config: DetectionConfig) -> Detections:
     """Blocks and distractors from the measured faces (faces under higher ones and clipped faces dropped)."""
     blocks, distractors = [], []
+    supports = {id(c): [s for s in candidates if _supports(s.face, c.face, config)] for c in candidates}
     for c in candidates:
         face = c.face
-        if c.clipped or _under_higher(face, candidates):
+        if any(c in supports[id(o)] for o in candidates):
             continue
         kind = _kind(c, config)
+        if c.clipped and kind != "cube":
+            continue
         edge = (face.width + face.length) / 2.0
         size = "large" if abs(edge - config.large_mm) < abs(edge - config.small_mm) else "small"
         nominal = config.large_mm if size == "large" else config.small_mm
-        stack = _stack_level(c, size, config) if kind == "cube" else None
+        stack = _stack_level(c, size, supports[id(c)], config) if kind == "cube" else None
         x, y = (float(v) for v in face.centre)
         if kind == "cube" and stack is not None:
             level, error = stack
@@ -341,16 +412,18 @@ def _classify(candidates: list[_Candidate], config: DetectionConfig, color) -> D
     return Detections(tuple(blocks), tuple(distractors))
 
 
-def _under_higher(face: Face, candidates: list[_Candidate]) -> bool:
-    """True when a higher face stands on this one: its centre lies within this face's rectangle grown by 5 mm
-    (the visible rim of a block under a smaller one)."""
-    a = face.yaw
-    axes = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]])
-    for other in candidates:
-        o = other.face
-        if o.z <= face.z + 5.0:
-            continue
-        local = axes @ (o.centre - face.centre)
-        if np.all(np.abs(local) <= face.extent / 2.0 + 5.0):
-            return True
-    return False
+def _supports(lower: Face, upper: Face, config: DetectionConfig) -> bool:
+    """True when ``upper`` stands on ``lower``: it is higher, and its centre lies within ``lower``'s rectangle
+    grown by 5 mm or ``lower`` lies wholly within a rim's width around it (the visible rim of a block under a
+    smaller one)."""
+    dx, dy = float(upper.centre[0] - lower.centre[0]), float(upper.centre[1] - lower.centre[1])
+    if upper.z <= lower.z + 5.0 or math.hypot(dx, dy) > lower.length + upper.length:
+        return False
+    a = lower.yaw
+    local = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]]) @ (upper.centre - lower.centre)
+    if np.all(np.abs(local) <= lower.extent / 2.0 + 5.0):
+        return True
+    b = upper.yaw
+    around = (lower.outline - upper.centre) @ np.array([[math.cos(b), -math.sin(b)], [math.sin(b), math.cos(b)]])
+    rim = (config.large_mm - config.small_mm) / 2.0 + 4.0
+    return bool(np.all(np.abs(around) <= upper.extent / 2.0 + rim))

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, replace
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 import cv2
@@ -36,6 +36,14 @@ CHANNEL_MAX = {"HSV": (179, 255, 255), "YCrCb": (255, 255, 255)}
 CONVERSIONS = {"HSV": cv2.COLOR_BGR2HSV, "YCrCb": cv2.COLOR_BGR2YCrCb}
 MAJORITY = 0.5
 """Share of a region's pixels a class's ranges must hold to win outright."""
+ABOUT = (
+    "Block colour classes. 'space' picks the ranges used to classify: 'HSV' (OpenCV 8-bit: H 0-179, S and V "
+    "0-255) or 'YCrCb' (0-255 each). Each range is [[lower c1, c2, c3], [upper c1, c2, c3]], inclusive; a colour "
+    "may have several ranges (red wraps around H = 0). 'bgr' is the colour's reference appearance (B, G, R 0-255), "
+    "used for drawing and, in CIE Lab, to settle pixels no range claims. The HSV hues agree with the lab's real "
+    "blocks (teams used red 165-179 and 0-7, orange 2-19, yellow 16-30, green 45-90, blue 95-110, purple 109-165)."
+)
+"""The explanation every saved colour file carries."""
 LIGHTNESS_WEIGHT = 0.3
 """Weight of CIE L against a and b when matching reference colours (shading changes lightness most)."""
 
@@ -98,13 +106,30 @@ class ColorTable:
             out |= cv2.inRange(image, np.array(lower, np.uint8), np.array(upper, np.uint8))
         return out.reshape(converted.shape[:-1])
 
-    def classify(self, bgr_pixels: np.ndarray) -> tuple[str, float]:
-        """The colour of a region from its BGR pixels (N×3): (name, confidence 0–1)."""
+    @cached_property
+    def _lookup(self) -> np.ndarray:
+        """256³ int8 table: the class index of every 8-bit colour in the active space (−1: none)."""
+        table = np.full((256, 256, 256), -1, np.int8)
+        for index in range(len(self.classes) - 1, -1, -1):
+            for lower, upper in self.classes[index].ranges(self.space):
+                table[lower[0] : upper[0] + 1, lower[1] : upper[1] + 1, lower[2] : upper[2] + 1] = index
+        return table
+
+    def labels(self, converted: np.ndarray) -> np.ndarray:
+        """int8 class index of every pixel of an image already in the active space (−1 where no range holds
+        it; where ranges overlap, the class listed first wins)."""
+        c = np.asarray(converted)
+        return self._lookup[c[..., 0], c[..., 1], c[..., 2]]
+
+    def classify(self, bgr_pixels: np.ndarray, labels: np.ndarray | None = None) -> tuple[str, float]:
+        """The colour of a region from its BGR pixels (N×3), and their ``labels`` when already known:
+        (name, confidence 0–1)."""
         pixels = np.asarray(bgr_pixels, np.uint8).reshape(-1, 3)
         if len(pixels) == 0:
             return self.classes[0].name, 0.0
-        converted = self.convert(pixels)
-        shares = np.array([np.count_nonzero(self.mask(converted, n)) for n in self.names]) / len(pixels)
+        if labels is None:
+            labels = self.labels(self.convert(pixels))
+        shares = np.bincount(labels.astype(np.int64) + 1, minlength=len(self.classes) + 1)[1:] / len(pixels)
         best = int(np.argmax(shares))
         if shares[best] >= MAJORITY:
             return self.names[best], float(shares[best])
@@ -171,6 +196,7 @@ def colors_to_dict(table: ColorTable) -> dict:
         "format": COLORS_FORMAT,
         "version": COLORS_VERSION,
         "space": table.space,
+        "about": ABOUT,
         "colors": {c.name: {"bgr": list(c.bgr), "HSV": ranges(c.hsv), "YCrCb": ranges(c.ycrcb)}
                    for c in table.classes},
     }

@@ -4,11 +4,13 @@ For a raw pixel (u, v) with undistorted ray r = (xₙ, yₙ, 1) and world direct
 (mm) gives the world point P = C + (scale·d + offset)·D (``Calibration`` explains the correction), so each world
 coordinate is linear in d: x = A_x(u, v)·d + B_x(u, v), and the same for y and z. The ray also meets a plane
 z = h at x = C_x + (h − C_z)·D_x/D_z (likewise y), which places a region's outline exactly once its height is
-known. The maps cost ~0.3 s per calibration and are cached on its values.
+known. A half-resolution copy of the z maps finds what stands on the board quickly. The maps cost ~0.3 s
+per calibration and are cached on its values.
 """
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -29,11 +31,18 @@ class WorldMaps:
     B: np.ndarray
     slope: np.ndarray
     camera_centre: np.ndarray
+    coarse: tuple[np.ndarray, np.ndarray]
+
+    def coarse_height(self, depth_mm: np.ndarray) -> np.ndarray:
+        """World z (mm) on every second pixel and row, from the depth there (``depth[::2, ::2]`` in mm)."""
+        A, B = self.coarse
+        return cv2.add(cv2.multiply(A, depth_mm), B)
 
     def height(self, depth_mm: np.ndarray, region: tuple[slice, slice] | None = None) -> np.ndarray:
         """World z (mm) of every pixel of ``depth_mm`` (float32, the whole image or the crop ``region``).
 
-        Pixels without depth come out as B_z, far below the board; test ``depth_mm > 0`` for validity.
+        Pixels without depth come out as B_z (about the camera's height), which means nothing: test
+        ``depth_mm > 0`` for validity.
         """
         window = region or (slice(None), slice(None))
         return cv2.add(cv2.multiply(self.A[2][window], depth_mm), self.B[2][window])
@@ -61,10 +70,12 @@ def _build(cal: Calibration) -> WorldMaps:
     A = (cal.depth.scale * D).T.reshape(3, cal.height, cal.width).astype(np.float32)
     B = (centre + cal.depth.offset_mm * D).T.reshape(3, cal.height, cal.width).astype(np.float32)
     slope = (D[:, :2] / D[:, 2:3]).reshape(cal.height, cal.width, 2).astype(np.float32)
-    return WorldMaps(np.ascontiguousarray(A), np.ascontiguousarray(B), slope, centre)
+    coarse = (np.ascontiguousarray(A[2, ::2, ::2]), np.ascontiguousarray(B[2, ::2, ::2]))
+    return WorldMaps(np.ascontiguousarray(A), np.ascontiguousarray(B), slope, centre, coarse)
 
 
 _CACHE: OrderedDict[bytes, WorldMaps] = OrderedDict()
+_LOCK = threading.Lock()
 
 
 def _key(cal: Calibration) -> bytes:
@@ -76,10 +87,11 @@ def _key(cal: Calibration) -> bytes:
 def world_maps(cal: Calibration) -> WorldMaps:
     """The maps of a calibration, built once and cached on its intrinsics, extrinsic and depth correction."""
     key = _key(cal)
-    maps = _CACHE.get(key)
-    if maps is None:
-        maps = _CACHE[key] = _build(cal)
-        while len(_CACHE) > CACHE_SIZE:
-            _CACHE.popitem(last=False)
-    _CACHE.move_to_end(key)
+    with _LOCK:
+        maps = _CACHE.get(key)
+        if maps is None:
+            maps = _CACHE[key] = _build(cal)
+            while len(_CACHE) > CACHE_SIZE:
+                _CACHE.popitem(last=False)
+        _CACHE.move_to_end(key)
     return maps

@@ -4,54 +4,60 @@ Within each connected patch of pixels standing above the board, a pixel is *flat
 height varies by less than ``flat_range_mm`` over 5×5 pixels: the tops of blocks are flat, the sides of towers
 (seen obliquely, their height changes by ≥ 1.5 mm per pixel) and sloped surfaces are not, so a tower's sides never
 merge with its top and touching blocks of different heights fall apart. Each flat core is grown back to the face's
-edge within ``band_mm`` of its median height, and the face's outline is placed in the world where its pixel rays
+edge within ``band_mm`` of its mean height, and the face's outline is placed in the world where its pixel rays
 meet the plane of that height. Size, centre and yaw come from that outline, not from pixel areas.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
 from armlab.vision.heightmap import WorldMaps
 
+FLAT_WINDOW = np.ones((5, 5), np.uint8)
+GROWTH = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (7, 7))
+"""How far (3 px) a flat core grows back toward its face's edge."""
 SENTINEL_MM = -1000.0
 """Height given to pixels outside the patch so that the flatness test rejects their neighbours."""
 EDGE_STEP = 3
 """Contour points between the ends of an edge segment used for the yaw estimate."""
-EDGE_TOLERANCE = math.radians(20.0)
-"""Segments further than this from the rough edge direction (modulo 90°) are corners, not edges."""
+CORNER_SIN, EDGE_SIN = math.sin(math.radians(70.0)), math.sin(math.radians(20.0))
+"""|sin 2φ| beyond which a bearing φ from a rectangle's axis points to a corner (within 10° of the diagonal),
+and below which it points to an edge (within 10° of the axis)."""
 
 
 @dataclass(frozen=True, eq=False)
 class Face:
-    """A flat face: height z (mm), its outline (N×2 world mm), the image pixels of the face and of its flat
-    interior (rows, cols arrays, full-image coordinates), and its bounding rectangle in the world: centre (2,),
-    extents (2,) along the axes at ``yaw`` and ``yaw`` + 90° (``yaw`` modulo 90°, in (−45°, 45°], rad), and
-    ``fill``, the share of the rectangle the outline covers."""
+    """A flat face: height z (mm), its outline (N×2 world mm), its pixels and those of its flat interior (bool
+    masks over a crop whose top-left pixel is ``origin`` (row, col)), and its bounding rectangle in the world:
+    centre (2,), extents (2,) along the axes at ``yaw`` and ``yaw`` + 90° (``yaw`` modulo 90°, in (−45°, 45°],
+    rad), ``fill`` (``core_fill``) and ``corners`` (``corner_ratio``); ``width``/``length`` are the shorter and
+    longer extents (mm)."""
 
     z: float
     outline: np.ndarray
-    pixels: tuple[np.ndarray, np.ndarray]
-    core: tuple[np.ndarray, np.ndarray]
+    mask: np.ndarray
+    core: np.ndarray
+    origin: tuple[int, int]
     centre: np.ndarray
     extent: np.ndarray
     yaw: float
     fill: float
+    corners: float
+    width: float = field(init=False)
+    length: float = field(init=False)
 
-    @property
-    def width(self) -> float:
-        return float(self.extent.min())
-
-    @property
-    def length(self) -> float:
-        return float(self.extent.max())
+    def __post_init__(self):
+        object.__setattr__(self, "width", float(min(self.extent[0], self.extent[1])))
+        object.__setattr__(self, "length", float(max(self.extent[0], self.extent[1])))
 
     @property
     def area(self) -> float:
+        """Area of the bounding rectangle times the fill (mm²)."""
         return self.fill * self.width * self.length
 
     @property
@@ -62,27 +68,28 @@ class Face:
 
 
 def smoothed_height(z: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """3×3 mean of ``z`` over ``valid`` pixels only (float32), SENTINEL_MM where none is valid."""
+    """3×3 mean of ``z`` over ``valid`` pixels only (float32), SENTINEL_MM where none is valid: a pixel without
+    depth inside a face (a dropout, a seam) takes its neighbours' height instead of breaking the face apart."""
     weight = valid.astype(np.float32)
     total = cv2.boxFilter(np.where(valid, z, 0.0).astype(np.float32), -1, (3, 3), normalize=False)
     count = cv2.boxFilter(weight, -1, (3, 3), normalize=False)
     out = np.full(z.shape, SENTINEL_MM, np.float32)
     np.divide(total, count, out=out, where=count > 0)
-    out[~valid] = SENTINEL_MM
     return out
 
 
 def flat_pixels(smooth: np.ndarray, flat_range_mm: float) -> np.ndarray:
     """uint8 mask of pixels whose smoothed height varies less than ``flat_range_mm`` over their 5×5 window."""
-    kernel = np.ones((5, 5), np.uint8)
-    spread = cv2.subtract(cv2.dilate(smooth, kernel), cv2.erode(smooth, kernel))
+    spread = cv2.subtract(cv2.dilate(smooth, FLAT_WINDOW), cv2.erode(smooth, FLAT_WINDOW))
     return ((spread < flat_range_mm) & (smooth > SENTINEL_MM)).astype(np.uint8)
 
 
-def grow_face(core: np.ndarray, smooth: np.ndarray, holes: np.ndarray, z: float, band_mm: float) -> np.ndarray:
-    """The face around a core (uint8 0/1): within 3 px of it, at its height (or without depth), holes filled."""
-    near = cv2.dilate(core, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (7, 7)))
-    grown = near & ((np.abs(smooth - z) < band_mm) | holes).astype(np.uint8)
+def grow_face(core: np.ndarray, smooth: np.ndarray, valid: np.ndarray, holes: np.ndarray, z: float,
+              band_mm: float) -> np.ndarray:
+    """The face around a core (uint8 0/1): within 3 px of it, valid pixels at its height and pixels without
+    depth, holes filled."""
+    near = cv2.dilate(core, GROWTH)
+    grown = near & (((np.abs(smooth - z) < band_mm) & valid) | holes).view(np.uint8)
     grown |= core
     contours, _ = cv2.findContours(grown, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     if not contours:
@@ -97,21 +104,43 @@ def wrap_quarter(angle):
     return -((-angle + math.pi / 4) % (math.pi / 2) - math.pi / 4)
 
 
-def edge_yaw(outline: np.ndarray, rough: float) -> float:
-    """Yaw (rad, modulo 90°) of a square-ish outline (N×2, in contour order): the length-weighted mean direction
-    of its edge segments near ``rough``."""
-    d = np.roll(outline, -EDGE_STEP, axis=0) - outline
+def edge_yaw(outline: np.ndarray) -> float:
+    """Yaw (rad, modulo 90°, in (−45°, 45°]) of a square-ish outline (N×2, in contour order): the directions θ
+    of its edge segments, taken as 4θ so that all four edges agree, averaged weighted by length (the corners'
+    segments, 45° off, cancel in pairs)."""
+    d = outline[EDGE_STEP:] - outline[:-EDGE_STEP]
+    quad = 4.0 * np.arctan2(d[:, 1], d[:, 0])
     length = np.hypot(d[:, 0], d[:, 1])
-    deviation = wrap_quarter(np.arctan2(d[:, 1], d[:, 0]) - rough)
-    keep = (np.abs(deviation) < EDGE_TOLERANCE) & (length > 0)
-    if not np.any(keep):
-        return wrap_quarter(rough)
-    return float(wrap_quarter(rough + float(np.average(deviation[keep], weights=length[keep]))))
+    return float(wrap_quarter(math.atan2(float(length @ np.sin(quad)), float(length @ np.cos(quad))) / 4.0))
+
+
+def core_fill(core: np.ndarray) -> float:
+    """Share of its minimum-area rectangle (image px) the flat core's convex hull covers: ≈ 1 for a square top,
+    π/4 for a disc, ½ for a triangle. The core keeps the face's corners (growing it back rounds them)."""
+    points = cv2.findNonZero(core)
+    if points is None or len(points) < 3:
+        return 0.0
+    hull = cv2.convexHull(points)
+    (_, _), (w, h), _ = cv2.minAreaRect(hull)
+    return float(cv2.contourArea(hull) / max((w + 1.0) * (h + 1.0), 1e-6))
+
+
+def corner_ratio(local: np.ndarray) -> float:
+    """Mean distance from the centre to the outline toward the rectangle's corners over that toward its edges,
+    for an outline in the rectangle's own axes about its centre (N×2): ≈ 1.3 for a square (√2 less the
+    rounding), 1 for a disc. |sin 2φ| = 2|u·v| / r² tells a bearing's nearness to the diagonal."""
+    u, v = local[:, 0], local[:, 1]
+    r2 = u * u + v * v
+    sin2 = 2.0 * np.abs(u * v) / np.maximum(r2, 1e-12)
+    r = np.sqrt(r2)
+    corner, edge = r[sin2 > CORNER_SIN], r[sin2 < EDGE_SIN]
+    return float(corner.sum() * len(edge) / (edge.sum() * len(corner))) if len(corner) and len(edge) else 1.0
 
 
 def measure_face(mask: np.ndarray, core: np.ndarray, origin: tuple[int, int], z_face: float,
                  maps: WorldMaps) -> Face | None:
-    """The world rectangle of a face mask (uint8, a crop whose top-left pixel is ``origin`` (row, col))."""
+    """The world rectangle of a face (``mask``, ``core``: uint8 0/1 crops whose top-left pixel is ``origin``;
+    the Face keeps them as bool views)."""
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     if not contours:
         return None
@@ -120,17 +149,11 @@ def measure_face(mask: np.ndarray, core: np.ndarray, origin: tuple[int, int], z_
         return None
     r0, c0 = origin
     outline = maps.on_plane(contour[:, 1] + r0, contour[:, 0] + c0, z_face).astype(np.float64)
-    (_, _), (_, _), angle = cv2.minAreaRect(outline.astype(np.float32))
-    yaw = edge_yaw(outline, math.radians(angle))
+    yaw = edge_yaw(outline)
     axes = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
     local = outline @ axes.T
     lo, hi = local.min(axis=0), local.max(axis=0)
-    extent = hi - lo
-    centre = ((lo + hi) / 2.0) @ axes
-    area = abs(cv2.contourArea(outline.astype(np.float32)))
-    rows, cols = np.nonzero(mask)
-    core_rows, core_cols = np.nonzero(core)
-    return Face(
-        z=z_face, outline=outline, pixels=(rows + r0, cols + c0), core=(core_rows + r0, core_cols + c0),
-        centre=centre, extent=extent, yaw=yaw, fill=float(area / max(extent[0] * extent[1], 1e-6)),
-    )
+    middle = (lo + hi) / 2.0
+    centre = middle @ axes
+    return Face(z=z_face, outline=outline, mask=mask.view(bool), core=core.view(bool), origin=origin,
+                centre=centre, extent=hi - lo, yaw=yaw, fill=core_fill(core), corners=corner_ratio(local - middle))

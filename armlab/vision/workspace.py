@@ -1,12 +1,15 @@
 """Where to look for blocks: the board's pixels minus the arm's silhouette (raw image, uint8 masks 255/0).
 
-The board mask is the board rectangle (z = 0) projected through the calibration, cached per calibration. The
+The board mask covers the board rectangle projected through the calibration at z = 0 and at the height of the
+tallest tower (a tower's top near the board's edge appears beyond the board's own outline), cached per
+calibration. The
 arm's silhouette is its volume (``arm_shape.arm_solids`` at the frame's joint angles), each solid grown by a
 margin and projected; an occluded block is left out rather than half seen.
 """
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 
 import cv2
@@ -17,15 +20,24 @@ from armlab.vision.board import BoardLayout
 from armlab.vision.calibration import Calibration
 
 CYLINDER_SIDES = 16
+MAX_HEIGHT_MM = 250.0
+"""Tallest thing looked for on the board (a six-block tower is 228 mm)."""
 CACHE_SIZE = 4
 _BOARD_CACHE: OrderedDict[bytes, np.ndarray] = OrderedDict()
+_LOCK = threading.Lock()
 
 
-def board_mask(cal: Calibration, board: BoardLayout) -> np.ndarray:
-    """Pixels whose ray meets the board rectangle (read-only, cached per calibration and board extents)."""
-    key = np.concatenate([cal.T_camera_world.ravel(), cal.K.ravel(), cal.distortion.ravel(),
-                          [*board.extent_x, *board.extent_y, cal.width, cal.height]]).tobytes()
-    mask = _BOARD_CACHE.get(key)
+def _board_key(cal: Calibration, board: BoardLayout, height_mm: float) -> bytes:
+    return np.concatenate([cal.T_camera_world.ravel(), cal.K.ravel(), cal.distortion.ravel(),
+                           [*board.extent_x, *board.extent_y, cal.width, cal.height, height_mm]]).tobytes()
+
+
+def board_mask(cal: Calibration, board: BoardLayout, height_mm: float = MAX_HEIGHT_MM) -> np.ndarray:
+    """Pixels where something standing on the board rectangle, up to ``height_mm`` tall, can appear (the board
+    at z = 0 and at z = ``height_mm``, projected; read-only, cached per calibration and board extents)."""
+    key = _board_key(cal, board, height_mm)
+    with _LOCK:
+        mask = _BOARD_CACHE.get(key)
     if mask is None:
         (x0, x1), (y0, y1) = board.extent_x, board.extent_y
         edge = np.linspace(0.0, 1.0, 21)[:-1]
@@ -33,13 +45,15 @@ def board_mask(cal: Calibration, board: BoardLayout) -> np.ndarray:
                              np.column_stack([np.full(edge.size, x1), y0 + (y1 - y0) * edge]),
                              np.column_stack([x1 - (x1 - x0) * edge, np.full(edge.size, y1)]),
                              np.column_stack([np.full(edge.size, x0), y1 - (y1 - y0) * edge])])
-        pixels = cal.world_to_pixel(np.column_stack([outline, np.zeros(len(outline))]))
         mask = np.zeros((cal.height, cal.width), np.uint8)
-        cv2.fillPoly(mask, [np.round(pixels).astype(np.int32)], 255)
+        for z in (0.0, height_mm):
+            pixels = cal.world_to_pixel(np.column_stack([outline, np.full(len(outline), z)]))
+            cv2.fillPoly(mask, [np.round(pixels).astype(np.int32)], 255)
         mask.setflags(write=False)
-        _BOARD_CACHE[key] = mask
-        while len(_BOARD_CACHE) > CACHE_SIZE:
-            _BOARD_CACHE.popitem(last=False)
+        with _LOCK:
+            _BOARD_CACHE[key] = mask
+            while len(_BOARD_CACHE) > CACHE_SIZE:
+                _BOARD_CACHE.popitem(last=False)
     return mask
 
 
@@ -69,9 +83,20 @@ def arm_mask(cal: Calibration, joints, gripper_mm: float | None, margin_mm: floa
     return mask
 
 
+_last_region: tuple = (None, None)
+
+
 def region_of_interest(cal: Calibration, board: BoardLayout, joints, gripper_mm, margin_mm: float) -> np.ndarray:
-    """The board minus the arm (without joint angles the arm cannot be placed and nothing is cut out)."""
+    """The board minus the arm (read-only; without joint angles the arm cannot be placed and nothing is cut
+    out). The last result is kept: a still arm costs nothing."""
     board_pixels = board_mask(cal, board)
     if joints is None:
         return board_pixels
-    return cv2.bitwise_and(board_pixels, cv2.bitwise_not(arm_mask(cal, joints, gripper_mm, margin_mm)))
+    global _last_region
+    key = (_board_key(cal, board, MAX_HEIGHT_MM), np.asarray(joints, float).tobytes(), gripper_mm, margin_mm)
+    last_key, region = _last_region
+    if last_key != key:
+        region = cv2.bitwise_and(board_pixels, cv2.bitwise_not(arm_mask(cal, joints, gripper_mm, margin_mm)))
+        region.setflags(write=False)
+        _last_region = (key, region)
+    return region

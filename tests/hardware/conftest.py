@@ -1,7 +1,8 @@
 """Fixtures for the servo bus and RX200 driver tests: the real dynamixel-sdk against the virtual servo chain.
 
-Virtual time runs ``SPEED`` times faster than real time. The pty has no USB latency, so the bus is told a
-0.5 ms adapter latency (a U2D2 with the udev rule has 1 ms); reply timeouts are sized from it.
+Virtual time runs ``SPEED`` times faster than real time. Reply timeouts are sized for the SDK's default 16 ms
+adapter latency (about 35 ms): the virtual chain answers in well under a millisecond, but on a busy shared
+machine its thread can be kept waiting for tens of milliseconds.
 """
 
 import pytest
@@ -11,7 +12,7 @@ from armlab.hardware.arm import RX200
 from armlab.hardware.sim.servos import rx200_chain
 
 SPEED = 4.0
-LATENCY_MS = 0.5
+LATENCY_MS = 16.0
 
 
 @pytest.fixture

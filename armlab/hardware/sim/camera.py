@@ -96,8 +96,7 @@ class SimCamera(Camera):
         """Render one frame of the workcell now (also what the capture thread calls)."""
         timestamp = self.clock.now()
         joints, gripper_mm = self.workcell.arm_state()
-        encoders = getattr(self.workcell, "encoder_joints", None)
-        reported = np.asarray(encoders()[0] if callable(encoders) else joints, float)
+        reported = np.asarray(self.workcell.encoder_joints()[0], float)
         result = self.renderer.render(self.workcell.world, joints, gripper_mm)
         for array in (result.color, result.depth, result.labels):
             array.setflags(write=False)

@@ -1,0 +1,420 @@
+"""Pick and place from the camera's detections, as step routines (world frame, mm, rad, s).
+
+A pick goes above the block at a height that clears everything seen, comes down along the gripper axis (slowly
+for the last ``APPROACH_MM``), closes, and confirms the grasp by the finger opening before lifting. A place
+goes the same way down onto whatever is below the target, releases and retreats. Every pose of a move is
+solved by IK before the arm moves, so an unreachable target moves nothing and says why. Straight down is
+tried first; near the edge of reach and on tall towers the gripper tilts, down to a horizontal side placement.
+
+After each placement the camera is asked where the block landed (a fresh frame, detection off the state
+machine's thread). The difference between where the arm was sent and where the block ended up is learned per
+region of the board (``Correction``) and taken off later targets nearby: the arm's joint offsets and sag are
+systematic, so a few placements remove most of them.
+
+``transfer`` adds recovery: a missed grasp or a dropped block is retried after looking again; a target taken by
+another block gets that block moved to a free spot first.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from armlab.errors import UnreachableError
+from armlab.kinematics.fk import fk_pox
+from armlab.kinematics.grasp import CUBE_PERIOD, GraspPlan, face_aligned_roll, plan_grasp
+from armlab.kinematics.ik import solve_ik
+from armlab.kinematics.pose import approach_angles
+from armlab.motion import current_joints, move_to, set_gripper
+from armlab.routines import Routine, RoutineError, Until
+from armlab.vision.blocks import Block, Detections, detect_blocks
+
+EDGE_MM = {"large": 38.0, "small": 25.0}
+"""Block edge (mm) by size class."""
+GRASP_DEPTH_MM = {"large": 14.0, "small": 7.0}
+"""How far below a block's top face the tip goes to grasp it (mm); leaves room for the arm's sag."""
+RETRY_DEPTH_MM = (0.0, 5.0, -4.0)
+"""Extra grasp depth on the first, second and third attempt (mm)."""
+GRASP_PRESSURE = 0.0
+"""Gripper effort (0…1) when grasping: the lowest, so the fingers close slowly onto the block."""
+GRASP_TOLERANCE_MM = 5.0
+"""A grasp is confirmed when the fingers stall within this of the block's edge (mm)."""
+APPROACH_MM = 45.0
+"""Distance along the gripper axis covered slowly before a grasp or a release (mm)."""
+TRAVEL_MARGIN_MM = 35.0
+"""Height above everything seen (and the held block) at which the arm travels (mm)."""
+MIN_TRAVEL_Z = 90.0
+RELEASE_ATTEMPTS = 3
+RELEASE_MARGIN_MM = 8.0
+"""A release is done once the fingers are this much wider than the block (mm)."""
+RELEASE_CLEARANCE_MM = 4.0
+"""Gap left under a block when it is released (mm)."""
+FRAME_TIMEOUT = 10.0
+"""Longest wait (s) for a camera frame."""
+DETECT_TIMEOUT = 120.0
+"""Longest wait (s) for a detection (a fast simulated clock on a loaded machine makes them look slow)."""
+TILT_STEP = math.radians(6.0)
+"""Pitch step (rad) by which an approach tilts when the straight one is out of reach."""
+FLOOR_TIP_Z = 3.0
+"""Lowest tip height commanded (mm)."""
+LOOK_TIP = (0.0, 80.0, 200.0)
+"""Where the tip waits while the camera looks: high over the arm's mount, out of the board's view (mm)."""
+PLACE_TOLERANCE_MM = 30.0
+"""How far from its target a placed block may be found and still count as placed (mm)."""
+FOOTPRINT_MM = {"large": 28.0, "small": 20.0}
+"""Radius (mm) of a circle around a block that keeps other blocks and fingers off it."""
+
+
+class PlanningError(RoutineError):
+    """A pick or place went wrong in a way a retry may fix; the message says what and where."""
+
+
+class GraspMissed(PlanningError):
+    """The fingers closed without the block between them."""
+
+
+class BlockDropped(PlanningError):
+    """The block left the gripper, or did not end up where it was placed."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Speeds of the planner's moves (rad/s of the joint moving most) and the steepest tilt allowed."""
+
+    travel_speed: float = 2.2
+    approach_speed: float = 0.9
+    min_pitch: float = 0.0
+
+
+@dataclass
+class Correction:
+    """The arm's systematic xy error by region, learned from where blocks land (mm).
+
+    Each sample is (where the arm was sent, landed − sent). The correction at a point is the mean of the
+    samples within ``radius``, weighted by closeness, and none where no sample is near (the error changes
+    sign from one side of the arm to the other); it is capped at ``cap``.
+    """
+
+    radius: float = 120.0
+    cap: float = 25.0
+    samples: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+
+    def error_at(self, x: float, y: float) -> np.ndarray:
+        """Expected landed − sent (mm) at (x, y)."""
+        if not self.samples:
+            return np.zeros(2)
+        points = np.array([p for p, _ in self.samples])
+        errors = np.array([e for _, e in self.samples])
+        distance = np.hypot(points[:, 0] - x, points[:, 1] - y)
+        near = distance < self.radius
+        if not np.any(near):
+            return np.zeros(2)
+        weights = 1.0 / (distance[near] + 30.0)
+        error = (errors[near] * weights[:, None]).sum(axis=0) / weights.sum()
+        norm = float(np.linalg.norm(error))
+        return error * (self.cap / norm) if norm > self.cap else error
+
+    def command(self, x: float, y: float) -> tuple[float, float]:
+        """Where to send the arm (mm) so that what it carries lands at (x, y)."""
+        ex, ey = self.error_at(x, y)
+        return x - ex, y - ey
+
+    def learn(self, sent, landed) -> None:
+        """Record that a block sent to ``sent`` (x, y mm) landed at ``landed``; outliers (> 40 mm) are ignored."""
+        sent, error = np.asarray(sent[:2], float), np.asarray(landed[:2], float) - np.asarray(sent[:2], float)
+        if np.linalg.norm(error) <= 40.0:
+            self.samples.append((sent, error))
+
+
+@dataclass(frozen=True)
+class Held:
+    """The block in the gripper: colour, size, edge (mm), and the tip's height above its bottom face (mm)."""
+
+    color: str
+    size: str
+    edge: float
+    hold_mm: float
+
+
+@dataclass(frozen=True)
+class Path:
+    """Joint poses (rad) of one approach, from the travel pose down to the final one; ``slow`` of them at the
+    approach speed."""
+
+    poses: tuple[np.ndarray, ...]
+    slow: int = 1
+
+
+def _look_pose() -> np.ndarray:
+    return solve_ik(LOOK_TIP, math.pi / 2).best
+
+
+LOOK = _look_pose()
+"""Joint angles (rad) of the pose the arm takes while the camera looks."""
+
+
+def straight_approach(x: float, y: float, z: float, yaw: float, current, face_period: float = CUBE_PERIOD,
+                      min_pitch: float = 0.0) -> tuple[GraspPlan, np.ndarray, np.ndarray]:
+    """The steepest pose at (x, y, z) mm with the fingers along ``yaw`` rad whose approach ``APPROACH_MM`` back
+    along the gripper axis is reachable too: (grasp plan, approach joints rad, unit gripper axis). Raises
+    UnreachableError saying why, before anything moves."""
+    first = plan_grasp(x, y, z, yaw, current, min_pitch=min_pitch, face_period=face_period)
+    if not first.ok:
+        raise UnreachableError(f"cannot reach ({x:.0f}, {y:.0f}, {z:.0f}) mm: {first.reason}; nothing moved")
+    heading = math.atan2(y, x)
+    target = np.array([x, y, z])
+    pitch = first.pitch
+    while pitch >= min_pitch - 1e-9:
+        roll = face_aligned_roll(heading, pitch, yaw, face_period)
+        final = solve_ik(target, pitch, roll, current=current)
+        axis = np.array([math.cos(pitch) * math.cos(heading), math.cos(pitch) * math.sin(heading), -math.sin(pitch)])
+        if final.ok:
+            pre = solve_ik(target - APPROACH_MM * axis, pitch, roll, current=final.best)
+            if pre.ok:
+                return GraspPlan(final.best, pitch, roll), pre.best, axis
+        pitch -= TILT_STEP
+    raise UnreachableError(f"no straight approach to ({x:.0f}, {y:.0f}, {z:.0f}) mm at any pitch from "
+                           f"{math.degrees(first.pitch):.0f}° down; nothing moved")
+
+
+class Planner:
+    """Pick and place for one station, keeping what the camera saw last (``scene``), the held block and the
+    learned ``correction``; ``reserved`` (x, y, radius mm) are spots ``free_spot`` never offers."""
+
+    def __init__(self, station, settings: Settings | None = None, correction: Correction | None = None):
+        self.station = station
+        self.settings = settings or Settings()
+        self.correction = correction or Correction()
+        self.scene = Detections()
+        self.held: Held | None = None
+        self.reserved: list[tuple[float, float, float]] = []
+
+    # --- seeing -------------------------------------------------------------------------------------------------
+
+    def look(self) -> Routine:
+        """Take the arm out of the camera's view, detect on a frame taken after it stopped; returns Detections."""
+        station = self.station
+        if np.max(np.abs(current_joints(station) - LOOK)) > 0.05:
+            yield from self._lift()
+            yield from move_to(station, LOOK, self.settings.travel_speed)
+        after = station.clock.now()
+
+        def detect() -> Detections:
+            frame = station.camera.read(FRAME_TIMEOUT)
+            while frame.timestamp < after:
+                frame = station.camera.read(FRAME_TIMEOUT)
+            return detect_blocks(frame, station.calibration)
+
+        job = station.run_job(detect)
+        yield Until(job.done, DETECT_TIMEOUT, "block detection")
+        if job.exception() is not None:
+            raise job.exception()
+        self.scene = job.result()
+        return self.scene
+
+    def clearance_z(self) -> float:
+        """Tip height (mm) at which the arm clears every block and object seen, carrying what it holds."""
+        tops = [b.z for b in self.scene.blocks] + [d.z for d in self.scene.distractors]
+        held = self.held.edge if self.held else 0.0
+        return max([MIN_TRAVEL_Z, *(t + held + TRAVEL_MARGIN_MM for t in tops)])
+
+    def surface_at(self, x: float, y: float, radius: float = 30.0) -> float:
+        """Height (mm) of the highest thing seen within ``radius`` of (x, y); 0 for the bare board."""
+        tops = [b.z for b in self.scene.blocks if math.hypot(b.x - x, b.y - y) < radius]
+        tops += [d.z for d in self.scene.distractors if math.hypot(d.x - x, d.y - y) < radius + 10.0]
+        return max(tops, default=0.0)
+
+    def block_at(self, x: float, y: float, radius: float = 30.0) -> Block | None:
+        """The top block seen nearest (x, y) within ``radius`` mm, if any."""
+        near = [b for b in self.scene.blocks if math.hypot(b.x - x, b.y - y) < radius]
+        return min(near, key=lambda b: math.hypot(b.x - x, b.y - y), default=None)
+
+    def free_spot(self, size: str, candidates) -> tuple[float, float]:
+        """The first of ``candidates`` (x, y mm) clear of everything seen and of the reserved spots."""
+        r = FOOTPRINT_MM[size]
+        things = [(b.x, b.y, FOOTPRINT_MM[b.size]) for b in self.scene.blocks]
+        things += [(d.x, d.y, 35.0) for d in self.scene.distractors] + self.reserved
+        for x, y in candidates:
+            if all(math.hypot(x - tx, y - ty) > r + tr + 12.0 for tx, ty, tr in things):
+                return x, y
+        raise RoutineError(f"no free spot on the board for a {size} block; clear some space")
+
+    # --- paths ----------------------------------------------------------------------------------------------------
+
+    def path_to(self, x: float, y: float, z: float, yaw: float, face_period: float = CUBE_PERIOD,
+                travel_z: float | None = None) -> Path:
+        """IK-checked poses to put the tip at (x, y, z) mm with the fingers along ``yaw`` rad: from a travel
+        pose at ``travel_z`` (default: clearance) down along the gripper axis. Raises UnreachableError."""
+        final, pre, axis = straight_approach(x, y, z, yaw, current_joints(self.station), face_period,
+                                             self.settings.min_pitch)
+        target = np.array([x, y, z])
+        poses = [pre, final.q]
+        travel_z = self.clearance_z() if travel_z is None else travel_z
+        above = target - APPROACH_MM * axis
+        if travel_z > above[2] + 5.0:
+            high = solve_ik((above[0], above[1], travel_z), final.pitch, final.roll, current=pre)
+            if high.ok:
+                poses.insert(0, high.best)
+            else:
+                tilted = plan_grasp(above[0], above[1], travel_z, yaw, pre, min_pitch=self.settings.min_pitch,
+                                    face_period=face_period)
+                if tilted.ok:
+                    poses.insert(0, tilted.q)
+        return Path(tuple(poses))
+
+    def check_reachable(self, x: float, y: float, z: float) -> None:
+        """Raise UnreachableError (before anything moves) when no approach puts the tip at (x, y, z) mm."""
+        straight_approach(x, y, z, math.atan2(y, x) + math.pi / 2, current_joints(self.station),
+                          min_pitch=self.settings.min_pitch)
+
+    def _follow(self, path: Path) -> Routine:
+        """Go down a path: fast to its first poses, at the approach speed for the last ``slow``."""
+        n = len(path.poses)
+        for i, q in enumerate(path.poses):
+            speed = self.settings.approach_speed if i >= n - path.slow else self.settings.travel_speed
+            yield from move_to(self.station, q, speed)
+
+    def _retreat(self, path: Path) -> Routine:
+        """Come back up a path (all but its last pose, in reverse)."""
+        for i, q in enumerate(reversed(path.poses[:-1])):
+            yield from move_to(self.station, q, self.settings.approach_speed if i == 0 else self.settings.travel_speed)
+
+    def _lift(self) -> Routine:
+        """Straight up from where the tip is to the travel height, if it is lower (and that is reachable)."""
+        q = current_joints(self.station)
+        T = fk_pox(q)
+        z = self.clearance_z()
+        if T[2, 3] >= z - 5.0:
+            return
+        pitch, roll = approach_angles(T)
+        up = solve_ik((T[0, 3], T[1, 3], z), pitch, roll, current=q)
+        if up.ok:
+            yield from move_to(self.station, up.best, self.settings.approach_speed)
+
+    # --- pick and place ---------------------------------------------------------------------------------------------
+
+    def pick(self, block: Block, extra_depth: float = 0.0) -> Routine:
+        """Grasp ``block`` (a detection) and lift it; returns ``Held``. Raises GraspMissed when the fingers
+        close on nothing of its size (they open again and the arm goes back up first)."""
+        if self.held is not None:
+            raise RoutineError(f"already holding a {self.held.color} block; place it first")
+        edge = EDGE_MM[block.size]
+        x, y = self.correction.command(block.x, block.y)
+        z = max(FLOOR_TIP_Z, block.z - GRASP_DEPTH_MM[block.size] - extra_depth)
+        path = self.path_to(x, y, z, math.radians(block.yaw_deg))
+        if self.station.arm.gripper_status != "open":
+            yield from set_gripper(self.station, "open")
+        yield from self._follow(path)
+        yield from set_gripper(self.station, "closed", GRASP_PRESSURE)
+        arm = self.station.arm
+        if not arm.grasp_confirmed(edge - GRASP_TOLERANCE_MM, edge + GRASP_TOLERANCE_MM):
+            opening = arm.gripper_opening_mm or 0.0
+            yield from set_gripper(self.station, "open")
+            yield from self._retreat(path)
+            raise GraspMissed(f"missed the {block.color} {block.size} block at ({block.x:.0f}, {block.y:.0f}) mm: "
+                              f"the fingers closed to {opening:.0f} mm, expected {edge:.0f} ± "
+                              f"{GRASP_TOLERANCE_MM:.0f} mm")
+        self.held = Held(block.color, block.size, edge, z - (block.z - edge))
+        yield from self._retreat(path)
+        return self.held
+
+    def place(self, x: float, y: float, support_z: float, finger_yaw: float | None = None) -> Routine:
+        """Set the held block down centred on (x, y) mm onto a surface at ``support_z`` mm, release it and
+        retreat; returns where the arm was sent (x, y). ``finger_yaw`` (rad) fixes the finger axis (so the
+        fingers keep off neighbours); by default the wrist turns least. Raises BlockDropped if the block has
+        left the gripper on the way."""
+        held = self.held
+        if held is None:
+            raise RoutineError("nothing in the gripper to place")
+        sx, sy = self.correction.command(x, y)
+        z = support_z + held.hold_mm + RELEASE_CLEARANCE_MM
+        yaw, period = (finger_yaw, math.pi) if finger_yaw is not None else (math.atan2(sy, sx), CUBE_PERIOD)
+        path = self.path_to(sx, sy, z, yaw, period)
+        yield from self._follow(Path(path.poses[:-1], slow=0))
+        if self.station.arm.gripper_status != "holding":
+            self.held = None
+            yield from set_gripper(self.station, "open")
+            raise BlockDropped(f"the {held.color} {held.size} block fell out of the gripper on the way to "
+                               f"({x:.0f}, {y:.0f}) mm")
+        yield from move_to(self.station, path.poses[-1], self.settings.approach_speed)
+        yield from self._release(held)
+        self.held = None
+        yield from self._retreat(path)
+        return sx, sy
+
+    def _release(self, held: Held) -> Routine:
+        """Open until the fingers are clear of the block (an opening that stalls is commanded again)."""
+        arm = self.station.arm
+        for _ in range(RELEASE_ATTEMPTS):
+            yield from set_gripper(self.station, "open")
+            if (arm.gripper_opening_mm or 0.0) >= held.edge + RELEASE_MARGIN_MM:
+                return
+        raise RoutineError(f"the gripper does not open past {held.edge + RELEASE_MARGIN_MM:.0f} mm to let go of "
+                           f"the {held.color} block (it stays at {arm.gripper_opening_mm or 0.0:.0f} mm)")
+
+    def confirm(self, color: str, size: str, x: float, y: float, support_z: float, sent) -> Routine:
+        """Look, find the placed block near (x, y) on ``support_z``, learn the arm's error from it; returns the
+        Block. Raises BlockDropped when it is not there (fallen, toppled)."""
+        scene = yield from self.look()
+        top = support_z + EDGE_MM[size]
+        near = [b for b in scene.blocks if b.color == color and b.size == size and abs(b.z - top) < 12.0
+                and math.hypot(b.x - x, b.y - y) < PLACE_TOLERANCE_MM]
+        if not near:
+            seen = self.find(color, size, near=(x, y))
+            where = f"; nearest seen at ({seen.x:.0f}, {seen.y:.0f}, {seen.z:.0f}) mm" if seen else ""
+            raise BlockDropped(f"the {color} {size} block is not at ({x:.0f}, {y:.0f}) mm on a {support_z:.0f} mm "
+                               f"surface after placing it (it fell or toppled){where}")
+        block = min(near, key=lambda b: math.hypot(b.x - x, b.y - y))
+        self.correction.learn(sent, (block.x, block.y))
+        return block
+
+    def transfer(self, block: Block, x: float, y: float, support_z: float | None = None,
+                 finger_yaw: float | None = None, spare_spots=(), attempts: int = 3) -> Routine:
+        """Move ``block`` onto (x, y) mm on a surface at ``support_z`` (default: what is there now), recovering
+        from a missed grasp, a dropped block and a target taken by another block (moved to the first free spot
+        of ``spare_spots`` first); returns the placed Block as seen afterwards."""
+        expected = self.surface_at(x, y) if support_z is None else support_z
+        below = self.block_at(x, y)
+        if below is not None and expected > 0 and abs(below.z - expected) < 12.0:
+            x, y = below.x, below.y  # stack on the block as it stands, not on the nominal spot
+        self.check_reachable(x, y, expected + EDGE_MM[block.size] - GRASP_DEPTH_MM[block.size] + RELEASE_CLEARANCE_MM)
+        last: PlanningError | None = None
+        for attempt in range(attempts):
+            try:
+                if self.surface_at(x, y) > expected + 10.0:
+                    yield from self._clear(x, y, expected, spare_spots)
+                    continue
+                if self.held is None:
+                    yield from self.pick(block, RETRY_DEPTH_MM[attempt % len(RETRY_DEPTH_MM)])
+                held = self.held
+                sent = yield from self.place(x, y, expected, finger_yaw)
+                return (yield from self.confirm(held.color, held.size, x, y, expected, sent))
+            except PlanningError as error:
+                last = error
+                self.station.machine.say(f"{error}; looking again")
+                yield from self.look()
+                found = self.find(block.color, block.size, near=(block.x, block.y))
+                if found is None:
+                    if self.find(block.color, block.size, near=(x, y), radius=PLACE_TOLERANCE_MM):
+                        return self.find(block.color, block.size, near=(x, y), radius=PLACE_TOLERANCE_MM)
+                    raise RoutineError(f"{error}; the block is no longer seen") from error
+                block = found
+        raise RoutineError(f"gave up moving the {block.color} {block.size} block after {attempts} attempts: {last}")
+
+    def _clear(self, x: float, y: float, expected: float, spare_spots) -> Routine:
+        """Move the block sitting on the target (x, y) above ``expected`` mm to a free spot."""
+        occupant = self.block_at(x, y)
+        if occupant is None:
+            raise RoutineError(f"the target ({x:.0f}, {y:.0f}) mm is taken by something that is not a block")
+        self.station.machine.say(f"target ({x:.0f}, {y:.0f}) taken by a {occupant.color} block: moving it aside")
+        spot = self.free_spot(occupant.size, spare_spots)
+        yield from self.transfer(occupant, *spot, support_z=0.0, attempts=2)
+        yield from self.look()
+
+    def find(self, color: str, size: str, near=(0.0, 0.0), radius: float = math.inf) -> Block | None:
+        """The seen top block of ``color`` and ``size`` nearest ``near`` (within ``radius`` mm)."""
+        matches = [b for b in self.scene.blocks if b.color == color and b.size == size
+                   and math.hypot(b.x - near[0], b.y - near[1]) < radius]
+        return min(matches, key=lambda b: math.hypot(b.x - near[0], b.y - near[1]), default=None)

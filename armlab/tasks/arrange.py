@@ -1,0 +1,103 @@
+"""Filling target slots from what the camera sees, without deadlocks (world frame, mm; clock s).
+
+Slots are filled in order. A slot already holding the right block is left alone; otherwise the nearest
+matching block not already serving another slot is moved there, and a wrong block on the slot is first set
+aside on a free buffer spot (``Planner.transfer``). ``unstack`` takes pre-stacked blocks apart first so every
+block can be seen. Every step either moves a block or ends the routine with a reason.
+"""
+
+from __future__ import annotations
+
+import math
+
+from armlab.errors import ArmLabError
+from armlab.planning import EDGE_MM, Planner
+from armlab.routines import Routine
+from armlab.tasks.layouts import Slot
+
+SLOT_RADIUS_MM = 22.0
+"""How far from a slot's centre its block may sit (mm)."""
+LEVEL_TOLERANCE_MM = 12.0
+
+
+def holds(slot: Slot, block) -> bool:
+    """True when ``block`` (a detection) sits on ``slot`` at its level with its size and colour."""
+    return (block.size == slot.size and (slot.color is None or block.color == slot.color)
+            and math.hypot(block.x - slot.x, block.y - slot.y) < SLOT_RADIUS_MM
+            and abs(block.z - slot.support_z - EDGE_MM[slot.size]) < LEVEL_TOLERANCE_MM)
+
+
+def filled(planner: Planner, slot: Slot) -> bool:
+    """True when the slot's block is seen, or (hidden under it) a block is seen higher up on the same spot."""
+    top = slot.support_z + EDGE_MM[slot.size]
+    return any(holds(slot, b) or (math.hypot(b.x - slot.x, b.y - slot.y) < SLOT_RADIUS_MM
+                                  and b.z > top + LEVEL_TOLERANCE_MM) for b in planner.scene.blocks)
+
+
+def _support(planner: Planner, slot: Slot) -> float:
+    """The surface (mm) the slot's block goes on: as measured when it is near the nominal height."""
+    measured = planner.surface_at(slot.x, slot.y, SLOT_RADIUS_MM)
+    return measured if slot.level and abs(measured - slot.support_z) < LEVEL_TOLERANCE_MM else slot.support_z
+
+
+def _serving(planner: Planner, slots) -> set[int]:
+    """Indices of seen blocks that already fill one of ``slots``."""
+    return {i for i, b in enumerate(planner.scene.blocks) if any(holds(s, b) for s in slots)}
+
+
+def unstack(planner: Planner, spare, keep=()) -> Routine:
+    """Set every block that sits on another aside on the board (tops first), except those filling ``keep``."""
+    for _ in range(40):
+        busy = _serving(planner, keep)
+        stacked = [b for i, b in enumerate(planner.scene.blocks)
+                   if i not in busy and b.z > EDGE_MM[b.size] + LEVEL_TOLERANCE_MM]
+        if not stacked:
+            return
+        top = max(stacked, key=lambda b: b.z)
+        spot = planner.free_spot(top.size, spare)
+        planner.station.machine.say(f"Unstacking the {top.color} {top.size} block")
+        try:
+            yield from planner.transfer(top, *spot, support_z=0.0, spare_spots=spare)
+        except ArmLabError as error:  # the others can still be taken apart; arrange reports what is missing
+            planner.station.machine.say(f"Unstacking the {top.color} block failed: {error}")
+            yield from recover(planner, spare)
+    planner.station.machine.say("Unstacking stopped after 40 moves")
+
+
+def recover(planner: Planner, spare) -> Routine:
+    """After a failed transfer: set down anything still held, then look again."""
+    if planner.held is not None:
+        yield from planner.place(*planner.free_spot(planner.held.size, spare), 0.0)
+    yield from planner.look()
+
+
+def arrange(planner: Planner, slots: list[Slot], spare, deadline: float, finger_yaw: float | None = None) -> Routine:
+    """Fill ``slots`` in order from the blocks seen, until done or the clock passes ``deadline`` (s); returns
+    a status line saying how many slots are filled and why it stopped."""
+    clock = planner.station.clock
+    missing, failed = [], []
+    for n, slot in enumerate(slots):
+        if clock.now() > deadline:
+            return f"time is up with {n} of {len(slots)} slots done"
+        if filled(planner, slot):
+            continue
+        if any(f.x == slot.x and f.y == slot.y and f.level < slot.level for f, _ in failed):
+            continue  # the stack below could not be built
+        busy = _serving(planner, slots[:n] + slots[n + 1:])
+        candidates = [b for i, b in enumerate(planner.scene.blocks) if i not in busy and b.size == slot.size
+                      and (slot.color is None or b.color == slot.color)]
+        if not candidates:
+            if slot.color is not None:
+                missing.append(f"{slot.color} {slot.size}")
+            continue
+        block = min(candidates, key=lambda b: math.hypot(b.x - slot.x, b.y - slot.y) + b.z * -2.0)
+        planner.station.machine.say(f"Moving the {block.color} {block.size} block to slot {n + 1}/{len(slots)}")
+        try:
+            yield from planner.transfer(block, slot.x, slot.y, _support(planner, slot), finger_yaw, spare)
+        except ArmLabError as error:  # go on with the other slots; the reason is reported at the end
+            failed.append((slot, str(error)))
+            yield from recover(planner, spare)
+    done = sum(filled(planner, s) for s in slots)
+    note = f"; not found: {', '.join(missing)}" if missing else ""
+    note += "".join(f"; slot at ({f.x:.0f}, {f.y:.0f}) level {f.level} failed: {why}" for f, why in failed)
+    return f"{done} of {len(slots)} slots filled{note}"

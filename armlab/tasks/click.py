@@ -1,0 +1,43 @@
+"""Click to grab and click to place: the GUI turns a click into a world point (x, y mm) with the calibration;
+these routines look at a fresh detection and pick the block there, or set the held block down there — on the
+board or on top of whatever stands there."""
+
+from __future__ import annotations
+
+from armlab.planning import Planner
+from armlab.routines import Routine
+
+CLICK_RADIUS_MM = 30.0
+"""How far from the click a block's centre may be."""
+
+_planners: dict[int, Planner] = {}
+
+
+def planner_for(station) -> Planner:
+    """The station's planner, kept between clicks so that what it holds and has learned carries over."""
+    return _planners.setdefault(id(station), Planner(station))
+
+
+def click_grab(station, world_xy) -> Routine:
+    """Pick up the top block nearest the clicked point (x, y mm)."""
+    planner = planner_for(station)
+    yield from planner.look()
+    block = planner.block_at(*world_xy, radius=CLICK_RADIUS_MM)
+    if block is None:
+        return f"No block at ({world_xy[0]:.0f}, {world_xy[1]:.0f}) mm: click on a block's top face"
+    held = yield from planner.pick(block)
+    return f"Holding the {held.color} {held.size} block"
+
+
+def click_place(station, world_xy) -> Routine:
+    """Set the held block down at the clicked point (x, y mm), on the board or on the stack there."""
+    planner = planner_for(station)
+    if planner.held is None:
+        return "Nothing to place: click-grab a block first"
+    color, size = planner.held.color, planner.held.size
+    yield from planner.look()
+    x, y = world_xy
+    support = planner.surface_at(x, y)
+    sent = yield from planner.place(x, y, support)
+    block = yield from planner.confirm(color, size, x, y, support, sent)
+    return f"Placed the {color} {size} block at ({block.x:.0f}, {block.y:.0f}, {block.z:.0f}) mm"

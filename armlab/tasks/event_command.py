@@ -1,0 +1,64 @@
+"""``armlab event NAME --level L --seed S [--speed X] [--headless]``: run a competition event on the simulated
+workcell and print JSON with the score, the maximum, the time in simulated seconds and any failure."""
+
+from __future__ import annotations
+
+import json
+import sys
+import tempfile
+
+from armlab.hardware.sim.scenes import make_scene
+from armlab.tasks.events import EVENTS, score
+from armlab.tasks.session import simulated_station, start_up
+
+DEFAULT_SPEED = 10.0
+
+
+def run_event(name: str, level: int, seed: int, speed: float = DEFAULT_SPEED, data_dir=None) -> dict:
+    """Run one event headless on a fresh simulated workcell; returns the result document."""
+    if name not in EVENTS:
+        raise KeyError(f"unknown event {name!r}; choose one of {', '.join(EVENTS)}")
+    event = EVENTS[name]
+    with tempfile.TemporaryDirectory() as scratch:
+        station = simulated_station(data_dir or scratch, scene=make_scene(name, level, seed), seed=seed, speed=speed)
+        try:
+            setup = station.machine.run("initialize", start_up(station), timeout=120.0)
+            failure = "" if station.calibration is not None else setup
+            elapsed = 0.0
+            if not failure:
+                start = station.clock.now()
+                status = station.machine.run(name, event.routine(station, level), timeout=event.time_limit_s * 1.5)
+                elapsed = station.clock.now() - start
+                failure = status if ("failed" in status or "error" in status.lower()) else ""
+            world = station.workcell.world
+            result = score(name, level, world.objects, elapsed, world.events)
+        finally:
+            station.close()
+    return {"event": name, "level": level, "seed": seed, "score": result.points, "max_score": result.max_points,
+            "time_s": round(elapsed, 1), "time_limit_s": event.time_limit_s, "details": list(result.details),
+            "failure": failure, "status": "" if failure else status}
+
+
+def _handle(args) -> int:
+    if not args.headless:
+        try:
+            from armlab.gui.main_window import run_station
+        except ImportError:
+            print("armlab: the station window is not available; running headless", file=sys.stderr)
+        else:
+            return run_station(event=args.name, level=args.level, seed=args.seed, speed=args.speed)
+    document = run_event(args.name, args.level, args.seed, args.speed)
+    json.dump(document, sys.stdout, indent=2)
+    print()
+    return 0 if not document["failure"] else 1
+
+
+def add_event_parser(subparsers) -> None:
+    """Register the ``event`` command."""
+    parser = subparsers.add_parser("event", help="run a competition event on the simulated workcell")
+    parser.add_argument("name", choices=sorted(EVENTS))
+    parser.add_argument("--level", type=int, default=1)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--speed", type=float, default=DEFAULT_SPEED, help="clock speed × real time")
+    parser.add_argument("--headless", action="store_true", help="no window: print the result only")
+    parser.set_defaults(handler=_handle)

@@ -1,0 +1,223 @@
+"""The competition events: official rules, levels and time limits, each as a step routine ``routine(station,
+level)``, and ``score`` from the simulated world's ground truth (world frame, mm; clock s).
+
+Every event starts with a look; ordered events (stacks and lines in rainbow order) first take pre-stacked
+blocks apart so that every colour is seen, then fill their target slots (``arrange``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cache
+
+from armlab.errors import ArmLabError, UnreachableError
+from armlab.hardware.sim.world import SimObject, default_dims
+from armlab.kinematics.geometry import HOME
+from armlab.planning import EDGE_MM, GRASP_DEPTH_MM, RELEASE_CLEARANCE_MM, Planner, straight_approach
+from armlab.routines import Routine
+from armlab.tasks import scoring
+from armlab.tasks.arrange import arrange, recover, unstack
+from armlab.tasks.layouts import SORT_LARGE, SORT_SMALL, Slot, buffer_spots, line, rainbow, stack
+
+TOWER_SPOT = (0.0, 200.0)
+"""Where To the sky builds its tower (mm): close enough in for the highest placement."""
+FEED_SPOTS = ((-150.0, 150.0), (150.0, 150.0), (-200.0, 250.0), (200.0, 250.0))
+"""Where, in simulation, a team member sets down the next block for To the sky (mm)."""
+SKY_RETRIES = 3
+"""Placements To the sky may fail (and be retried) before it gives up."""
+LINE_FINGERS = math.pi / 2
+"""Finger axis (rad) while placing into a line along x: across the line, clear of the neighbours."""
+
+
+@dataclass(frozen=True)
+class Event:
+    """One competition event: title, levels, time limit (s) and its routine(station, level)."""
+
+    title: str
+    levels: tuple[int, ...]
+    time_limit_s: float
+    routine: Callable[[object, int], Routine]
+
+
+@cache
+def tower_limit(x: float = TOWER_SPOT[0], y: float = TOWER_SPOT[1]) -> int:
+    """Blocks in the highest tower the arm can build at (x, y): one more than the tallest tower whose top a
+    large block can still be set on by any pitch from straight down to horizontal (IK)."""
+    hold = EDGE_MM["large"] - GRASP_DEPTH_MM["large"] + RELEASE_CLEARANCE_MM
+    n = 0
+    while True:
+        try:
+            straight_approach(x, y, (n + 1) * EDGE_MM["large"] + hold, math.atan2(y, x) + math.pi / 2, HOME)
+        except UnreachableError:
+            return n + 1
+        n += 1
+
+
+def _seen(planner: Planner, size: str) -> list[str]:
+    return [b.color for b in planner.scene.blocks if b.size == size]
+
+
+def _begin(station) -> Routine:
+    planner = Planner(station)
+    yield from planner.look()
+    return planner, station.clock.now()
+
+
+def _sort(station, level: int, stacked: bool, limit: float) -> Routine:
+    planner, start = yield from _begin(station)
+    spare = buffer_spots(keep_out=[(x, y, 40.0) for x, y in SORT_LARGE + SORT_SMALL])
+    spare = [(x, y) for x, y in spare if y > 40.0]
+    if not stacked:
+        slots = [Slot(x, y, "large") for x, y in SORT_LARGE] + [Slot(x, y, "small") for x, y in SORT_SMALL]
+        status = ""
+        for _ in range(3):  # hidden blocks show up once the ones on them are gone
+            status = yield from arrange(planner, slots, spare, start + limit)
+            yield from planner.look()
+            if not [b for b in planner.scene.blocks if b.y > 0]:
+                break
+        return status
+    yield from unstack(planner, spare)
+    slots = (stack(200.0, -90.0, "large", rainbow(_seen(planner, "large")))
+             + stack(-200.0, -90.0, "small", rainbow(_seen(planner, "small"))))
+    return (yield from arrange(planner, slots, spare, start + limit))
+
+
+def pick_n_sort(station, level: int) -> Routine:
+    """Small blocks to the left, large to the right, into the negative half-plane (W24 Event 1)."""
+    return (yield from _sort(station, level, False, EVENTS["pick_n_sort"].time_limit_s))
+
+
+def sort_n_stack(station, level: int) -> Routine:
+    """Sort into the negative half-plane; at L2/L3 in one rainbow stack per size (F24 Event 1)."""
+    return (yield from _sort(station, level, level > 1, EVENTS["sort_n_stack"].time_limit_s))
+
+
+def pick_n_stack(station, level: int) -> Routine:
+    """Stacks of three on the AprilTags: large on tag 2, small on tag 1 (W24 Event 2)."""
+    planner, start = yield from _begin(station)
+    tags = {"large": (250.0, -25.0), "small": (-250.0, -25.0)}
+    spare = [(x, y) for x, y in buffer_spots(keep_out=[(x, y, 40.0) for x, y in tags.values()])
+             if -250 < x < 250 and 0 < y < 250]
+    slots = []
+    for size, (x, y) in tags.items():
+        slots += stack(x, y, size, [None] * 3)
+    status = ""
+    for _ in range(3):
+        status = yield from arrange(planner, slots, spare, start + EVENTS["pick_n_stack"].time_limit_s)
+        yield from planner.look()
+        if all(any(abs(b.x - s.x) < 25 and abs(b.y - s.y) < 25 for s in slots) for b in planner.scene.blocks):
+            break
+    return status
+
+
+def _clear_line(planner: Planner, rows, x0: float, pitch: float, size: str) -> list[Slot]:
+    """The rainbow line of the ``size`` blocks seen, on the first of ``rows`` (y mm) clear of distractors."""
+    colors = rainbow(_seen(planner, size))
+    for y in rows:
+        slots = line(y, x0, pitch, size, colors)
+        if all(math.hypot(d.x - s.x, d.y - s.y) > 50.0 for d in planner.scene.distractors for s in slots):
+            return slots
+    return line(rows[0], x0, pitch, size, colors)
+
+
+def line_em_up(station, level: int) -> Routine:
+    """Rainbow lines: large at y = 320, small at y = 220 (W24 Event 3)."""
+    planner, start = yield from _begin(station)
+    keep = [(0.0, 320.0, 170.0), (0.0, 210.0, 160.0)]
+    spare = buffer_spots(keep_out=keep)
+    yield from unstack(planner, spare)
+    slots = _clear_line(planner, (320.0, 340.0, 300.0), -120.0, 48.0, "large")
+    if level > 1:
+        slots += _clear_line(planner, (220.0, 200.0, 240.0, 180.0), -105.0, 42.0, "small")
+    return (yield from arrange(planner, slots, spare, start + EVENTS["line_em_up"].time_limit_s, LINE_FINGERS))
+
+
+def stack_em_high(station, level: int) -> Routine:
+    """Rainbow stacks, red at the bottom: large at (−150, 230), small at (150, 230) (W24 Event 4)."""
+    planner, start = yield from _begin(station)
+    spots = {"large": (-150.0, 230.0), "small": (150.0, 230.0)}
+    spare = buffer_spots(keep_out=[(x, y, 60.0) for x, y in spots.values()])
+    yield from unstack(planner, spare)
+    sizes = ("large",) if level == 1 else ("large", "small") if level == 2 else ("small",)
+    slots = []
+    for size in sizes:
+        slots += stack(*spots[size], size, rainbow(_seen(planner, size)))
+    return (yield from arrange(planner, slots, spare, start + EVENTS["stack_em_high"].time_limit_s))
+
+
+def _feed(station, planner: Planner) -> None:
+    """Simulation only: like a team member, set a large block down on a free feed spot when none is left."""
+    loose = [b for b in planner.scene.blocks if math.hypot(b.x - TOWER_SPOT[0], b.y - TOWER_SPOT[1]) > 40]
+    if loose or station.workcell is None:
+        return
+    world = station.workcell.world
+    spot = planner.free_spot("large", FEED_SPOTS)
+    new_id = max(o.id for o in world.objects) + 1
+    world.add(SimObject(new_id, "cube", "red", "large", *spot, 0.0, 0.0, default_dims("cube", "large")))
+
+
+def to_the_sky(station, level: int) -> Routine:
+    """As high a tower of large blocks as the arm can reach (bonus event)."""
+    planner, start = yield from _begin(station)
+    planner.reserved.append((*TOWER_SPOT, 40.0))
+    spare = buffer_spots(keep_out=[(*TOWER_SPOT, 60.0)])
+    limit = tower_limit()
+    deadline = start + EVENTS["to_the_sky"].time_limit_s
+    height = 0
+    for _ in range(limit + SKY_RETRIES):
+        if station.clock.now() > deadline:
+            return f"time is up with a tower of {height}"
+        _feed(station, planner)
+        yield from planner.look()
+        height = round(planner.surface_at(*TOWER_SPOT) / EDGE_MM["large"])
+        if height >= limit:
+            return f"tower of {height} blocks, the arm's limit"
+        loose = [b for b in planner.scene.blocks if b.size == "large"
+                 and math.hypot(b.x - TOWER_SPOT[0], b.y - TOWER_SPOT[1]) > 40]
+        if not loose:
+            return f"tower of {height}: no more blocks"
+        block = min(loose, key=lambda b: math.hypot(b.x - TOWER_SPOT[0], b.y - TOWER_SPOT[1]))
+        station.machine.say(f"To the sky: block {height + 1} of {limit}")
+        try:
+            yield from planner.transfer(block, *TOWER_SPOT, height * EDGE_MM["large"], spare_spots=spare)
+        except ArmLabError as error:
+            station.machine.say(f"To the sky: {error}; going on")
+            yield from recover(planner, spare)
+    return f"tower of {height} blocks after {limit + SKY_RETRIES} tries"
+
+
+EVENTS = {
+    "pick_n_sort": Event("Pick 'n sort!", (1, 2, 3), 180.0, pick_n_sort),
+    "sort_n_stack": Event("Sort 'n stack!", (1, 2, 3), 180.0, sort_n_stack),
+    "pick_n_stack": Event("Pick 'n stack!", (1, 2, 3), 120.0, pick_n_stack),
+    "line_em_up": Event("Line 'em up!", (1, 2, 3), 600.0, line_em_up),
+    "stack_em_high": Event("Stack 'em high!", (1, 2, 3), 600.0, stack_em_high),
+    "to_the_sky": Event("To the sky!", (1,), 600.0, to_the_sky),
+}
+
+
+def distractors_touched(world_events, objects) -> bool:
+    """True when a distractor (cylinder, triangle) was grasped, pushed or knocked over."""
+    ids = {o.id for o in objects if o.kind in ("cylinder", "triangle")}
+    return any(e.object_id in ids for e in world_events)
+
+
+def score(name: str, level: int, world_objects, elapsed_s: float, world_events=()) -> scoring.Score:
+    """The official score of event ``name`` at ``level`` for the final world objects after ``elapsed_s`` s."""
+    limit = EVENTS[name].time_limit_s
+    touched = distractors_touched(world_events, world_objects)
+    if name == "pick_n_sort":
+        return scoring.pick_n_sort(world_objects, level, elapsed_s, limit)
+    if name == "sort_n_stack":
+        return scoring.sort_n_stack(world_objects, level, elapsed_s, limit, touched)
+    if name == "pick_n_stack":
+        return scoring.pick_n_stack(world_objects, level, elapsed_s, limit)
+    if name == "line_em_up":
+        return scoring.line_em_up(world_objects, level, touched)
+    if name == "stack_em_high":
+        return scoring.stack_em_high(world_objects, level)
+    if name == "to_the_sky":
+        return scoring.to_the_sky(world_objects, tower_limit())
+    raise KeyError(f"unknown event {name!r}; choose one of {', '.join(EVENTS)}")

@@ -1,0 +1,139 @@
+"""Teach and repeat: guide the arm by hand with the torque off, record joint waypoints with the gripper state,
+save and load them, and replay them N times (joint angles rad, speeds rad/s).
+
+Files are JSON ``{"format": "armlab-waypoints", "version": 1, "waypoints": [{"joints": [5 rad],
+"gripper": "open" | "closed"}, …]}``, written atomically; a file that fails to parse or validate raises
+BadFileError and nothing is loaded from it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from armlab.errors import BadFileError, HardwareError
+from armlab.files import write_json_atomic
+from armlab.kinematics.geometry import JOINT_LOWER, JOINT_UPPER
+from armlab.motion import current_joints, move_to, set_gripper, torque
+from armlab.routines import Routine
+
+FORMAT, VERSION = "armlab-waypoints", 1
+GRIPPER_STATES = ("open", "closed")
+DEFAULT_MAX_SPEED = 1.0
+"""Replay speed of the joint moving most between waypoints (rad/s)."""
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """Five joint angles (rad, waist … wrist_rotate) and the gripper state to have there."""
+
+    joints: tuple[float, ...]
+    gripper: str = "open"
+
+    def __post_init__(self):
+        joints = tuple(float(a) for a in self.joints)
+        if len(joints) != 5 or not all(math.isfinite(a) for a in joints):
+            raise ValueError(f"a waypoint needs 5 finite joint angles, got {self.joints}")
+        if self.gripper not in GRIPPER_STATES:
+            raise ValueError(f"gripper must be 'open' or 'closed', got {self.gripper!r}")
+        object.__setattr__(self, "joints", joints)
+
+
+class Teacher:
+    """The waypoints being taught; ``gripper`` is the state the next recorded waypoint gets (the GUI's
+    open/close buttons set it)."""
+
+    def __init__(self):
+        self.waypoints: list[Waypoint] = []
+        self.gripper = "open"
+
+    def record(self, station) -> Waypoint:
+        """Append the arm's present joint angles with the current gripper state."""
+        if station.arm.state is None:
+            raise HardwareError("no joint state from the arm yet; check it is connected")
+        waypoint = Waypoint(tuple(current_joints(station)), self.gripper)
+        self.waypoints.append(waypoint)
+        return waypoint
+
+    def clear(self) -> None:
+        self.waypoints.clear()
+
+    def save(self, path) -> None:
+        """Write the waypoints to ``path`` atomically."""
+        write_json_atomic(path, {"format": FORMAT, "version": VERSION,
+                                 "waypoints": [{"joints": list(w.joints), "gripper": w.gripper}
+                                               for w in self.waypoints]})
+
+    def load(self, path) -> None:
+        """Replace the waypoints with those in ``path``; BadFileError (and nothing changed) if it is bad."""
+        self.waypoints = load_waypoints(path)
+
+
+def load_waypoints(path) -> list[Waypoint]:
+    """Waypoints from a file; raises BadFileError naming the file and the problem."""
+    path = Path(path)
+    try:
+        document = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise BadFileError(f"{path}: cannot read the waypoints ({error})") from error
+    if not isinstance(document, dict) or document.get("format") != FORMAT:
+        raise BadFileError(f"{path}: not a waypoint file (expected \"format\": \"{FORMAT}\")")
+    if document.get("version") != VERSION:
+        raise BadFileError(f"{path}: waypoint file version {document.get('version')!r}, this station reads {VERSION}")
+    entries = document.get("waypoints")
+    if not isinstance(entries, list):
+        raise BadFileError(f"{path}: \"waypoints\" must be a list")
+    waypoints = []
+    for i, entry in enumerate(entries):
+        try:
+            waypoint = Waypoint(tuple(entry["joints"]), entry["gripper"])
+        except (TypeError, KeyError, ValueError) as error:
+            raise BadFileError(f"{path}: waypoint {i + 1} is invalid ({error})") from error
+        q = np.array(waypoint.joints)
+        if np.any(q < JOINT_LOWER) or np.any(q > JOINT_UPPER):
+            raise BadFileError(f"{path}: waypoint {i + 1} lies outside the joint limits")
+        waypoints.append(waypoint)
+    return waypoints
+
+
+def drag_joint(workcell, joint: int, angle: float) -> None:
+    """Simulation only: turn joint ``joint`` (0 waist … 4 wrist_rotate) of the limp arm by hand so that it
+    reads ``angle`` rad (torque must be off)."""
+    from armlab.hardware.sim.workcell import ARM_SERVO_IDS
+
+    workcell.chain.servo(ARM_SERVO_IDS[joint]).move_by_hand(float(angle))
+
+
+def guide_by_hand(workcell, q) -> None:
+    """Simulation only: put the limp arm at joint angles ``q`` (rad) as a hand would (torque must be off)."""
+    for joint, angle in enumerate(q):
+        drag_joint(workcell, joint, angle)
+
+
+def start_teaching(station) -> Routine:
+    """Torque off so the arm can be guided by hand (support it first)."""
+    yield from torque(station, False)
+    return "Torque off: guide the arm and record waypoints"
+
+
+def repeat(station, waypoints, cycles: int = 1, max_speed: float = DEFAULT_MAX_SPEED) -> Routine:
+    """Replay ``waypoints`` ``cycles`` times: each move timed by its largest joint displacement at ``max_speed``
+    rad/s; the gripper is switched only where the recorded state changes."""
+    waypoints = list(waypoints)
+    if not waypoints:
+        return "Nothing to repeat: record some waypoints first"
+    if not station.arm.torque_enabled:
+        yield from torque(station, True)
+    gripper = None
+    for cycle in range(cycles):
+        for i, waypoint in enumerate(waypoints):
+            station.machine.say(f"Repeat: cycle {cycle + 1}/{cycles}, waypoint {i + 1}/{len(waypoints)}")
+            yield from move_to(station, waypoint.joints, max_speed)
+            if waypoint.gripper != gripper:
+                yield from set_gripper(station, waypoint.gripper)
+                gripper = waypoint.gripper
+    return f"Repeated {len(waypoints)} waypoints {cycles} time(s)"

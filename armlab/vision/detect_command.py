@@ -1,0 +1,56 @@
+"""``armlab detect FRAME_DIR [--calibration FILE] [--colors FILE] [--image PNG]``: blocks in a saved frame.
+
+Prints ``{"blocks": [...], "distractors": [...]}`` (DESIGN.md, "Shared formats"). Without ``--calibration`` the
+frame's own AprilTags calibrate the camera first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from armlab.hardware.camera import Frame
+    from armlab.vision.calibration import Calibration
+
+
+def calibration_for(frame: Frame, path: str | None) -> Calibration:
+    """The calibration in ``path``, or one made from the frame's own tags when ``path`` is None (imports are
+    deferred so that building the command line stays light)."""
+    from armlab.vision.apriltags import TagDetector
+    from armlab.vision.calibration import calibrate, load_calibration
+
+    return load_calibration(path) if path else calibrate(frame, detector=TagDetector())
+
+
+def run_detect(args: argparse.Namespace) -> int:
+    """Handler of ``armlab detect``; ArmLabError propagates to the caller's one-line message."""
+    import cv2
+
+    from armlab.hardware.frame_folder import load_frame
+    from armlab.vision.block_drawing import draw_detections
+    from armlab.vision.blocks import DetectionConfig, detect_blocks
+    from armlab.vision.colors import load_colors
+
+    frame = load_frame(args.frame_dir)
+    colors = load_colors(args.colors)
+    calibration = calibration_for(frame, args.calibration)
+    detections = detect_blocks(frame, calibration, DetectionConfig(colors=colors))
+    if args.image:
+        cv2.imwrite(args.image, draw_detections(frame.color, detections, calibration, colors))
+    json.dump(detections.to_dict(), sys.stdout, indent=2)
+    print()
+    return 0
+
+
+def add_detect_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``detect`` subcommand to an ``argparse`` subparsers object."""
+    parser = subparsers.add_parser("detect", help="blocks and distractors in a saved frame folder (world mm)")
+    parser.add_argument("frame_dir", help="frame folder (color.png, depth.png, camera.json, joints.json)")
+    parser.add_argument("--calibration", help="calibration record (default: calibrate from the frame's tags)")
+    parser.add_argument("--colors", help="colour table JSON (default: the shipped resources/colors.json)")
+    parser.add_argument("--image", metavar="PNG", help="also write the frame with the detections drawn")
+    parser.set_defaults(handler=run_detect)
+    return parser

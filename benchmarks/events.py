@@ -1,0 +1,58 @@
+"""Every competition event at every level over many seeds on the simulated workcell (realistic arm errors).
+
+Prints, per event and level: runs fully successful (full points inside the time limit), mean score out of
+the maximum, mean and worst time (simulated s), and for To the sky the mean tower beside the arm's kinematic
+limit (from the IK). Exits non-zero when a run is not fully successful.
+
+    python benchmarks/events.py [--seeds 20] [--events pick_n_sort,line_em_up] [--speed 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+
+from armlab.tasks.event_command import DEFAULT_SPEED, run_event
+from armlab.tasks.events import EVENTS, tower_limit
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=20, help="seeds 0 … N−1 per level (default 20)")
+    parser.add_argument("--events", default=",".join(EVENTS), help="comma-separated event names (default all)")
+    parser.add_argument("--levels", default="1,2,3", help="comma-separated levels (default all)")
+    parser.add_argument("--speed", type=float, default=DEFAULT_SPEED, help="clock speed × real time")
+    args = parser.parse_args(argv)
+    names = [n.strip() for n in args.events.split(",") if n.strip()]
+    levels = {int(v) for v in args.levels.split(",")}
+    print(f"To the sky: the arm's kinematic limit is a tower of {tower_limit()} large blocks (class record 20)")
+    print(f"{'event':14s} {'L':>2s} {'success':>8s} {'score':>14s} {'mean s':>7s} {'worst s':>8s} {'limit':>6s}  notes")
+    all_ok = True
+    for name in names:
+        event = EVENTS[name]
+        for level in event.levels:
+            if level not in levels:
+                continue
+            results, began = [], time.perf_counter()
+            for seed in range(args.seeds):
+                result = run_event(name, level, seed, args.speed)
+                results.append(result)
+                if result["failure"] or result["score"] < result["max_score"]:
+                    print(f"    seed {seed}: {result['score']}/{result['max_score']} in {result['time_s']} s "
+                          f"{result['failure'] or result['details']}", flush=True)
+            ok = sum(r["score"] >= r["max_score"] and not r["failure"] for r in results)
+            all_ok &= ok == len(results)
+            times = [r["time_s"] for r in results]
+            note = f"{time.perf_counter() - began:.0f} s wall"
+            if name == "to_the_sky":
+                note += f"; tower {statistics.mean(r['score'] for r in results):.0f} pts of {results[0]['max_score']}"
+            print(f"{name:14s} {level:2d} {ok:4d}/{len(results):<3d} "
+                  f"{statistics.mean(r['score'] for r in results):7.1f}/{results[0]['max_score']:<6d} "
+                  f"{statistics.mean(times):7.1f} {max(times):8.1f} {event.time_limit_s:6.0f}  {note}", flush=True)
+    return 0 if all_ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

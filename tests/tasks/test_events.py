@@ -1,0 +1,27 @@
+"""Every event at every level on one seed, on the simulated workcell with the realistic arm errors, scored
+from the world's ground truth; and the ``armlab event`` command's JSON."""
+
+import json
+
+import pytest
+
+from armlab.app import main
+from armlab.tasks.event_command import run_event
+from armlab.tasks.events import EVENTS
+
+CASES = [(name, level) for name, event in EVENTS.items() for level in event.levels]
+
+
+@pytest.mark.parametrize(("name", "level"), CASES)
+def test_event_level_scores_full_points_in_time(name, level, speed):
+    result = run_event(name, level, seed=0, speed=speed)
+    assert not result["failure"], result
+    assert result["score"] == result["max_score"], result
+    assert result["time_s"] <= result["time_limit_s"], result
+
+
+def test_the_event_command_prints_the_score(capsys, speed):
+    assert main(["event", "pick_n_sort", "--level", "1", "--seed", "1", "--speed", str(speed), "--headless"]) == 0
+    document = json.loads(capsys.readouterr().out)
+    assert document["score"] == document["max_score"] == 100
+    assert 0 < document["time_s"] < 180 and document["failure"] == ""

@@ -1,0 +1,69 @@
+"""Pick and place from detections on the simulated arm (realistic imperfections): recovery from a missed
+grasp and from an occupied target, and an unreachable target that moves nothing."""
+
+import math
+
+import numpy as np
+
+from armlab.hardware.sim.world import SimObject, default_dims
+from armlab.motion import current_joints
+from armlab.planning import Planner
+
+LARGE = default_dims("cube", "large")
+TARGET = (150.0, -60.0)
+SPARE = [(-150.0, 200.0), (-200.0, 150.0)]
+
+
+def _near(obj, xy, tolerance=12.0):
+    return math.hypot(obj.x - xy[0], obj.y - xy[1]) < tolerance
+
+
+def test_a_missed_grasp_is_retried_after_looking_again(make_station, run):
+    station = make_station([SimObject(1, "cube", "red", "large", 200.0, 200.0, 0.0, 0.3, LARGE)])
+    planner = Planner(station)
+    world = station.workcell.world
+
+    def scenario():
+        yield from planner.look()
+        block = planner.find("red", "large")
+        world.move(1, x=block.x + 70.0)  # the block slides away after it was seen
+        placed = yield from planner.transfer(block, *TARGET, 0.0)
+        return f"placed at {placed.x:.0f}, {placed.y:.0f}"
+
+    status = run(station, "click_grab", scenario())
+    assert status.startswith("placed"), (status, world.objects, world.events)
+    red = world.get(1)
+    assert red.upright and red.z == 0.0 and _near(red, TARGET), red
+    assert [e.kind for e in world.events].count("grasp") == 1
+
+
+def test_an_occupied_target_is_cleared_first(make_station, run):
+    station = make_station([SimObject(1, "cube", "red", "large", 200.0, 200.0, 0.0, 0.0, LARGE),
+                            SimObject(2, "cube", "blue", "large", *TARGET, 0.0, 0.2, LARGE)])
+    planner = Planner(station)
+
+    def scenario():
+        yield from planner.look()
+        yield from planner.transfer(planner.find("red", "large"), *TARGET, 0.0, spare_spots=SPARE)
+        return "done"
+
+    assert run(station, "click_grab", scenario()) == "done"
+    red, blue = station.workcell.world.get(1), station.workcell.world.get(2)
+    assert red.upright and red.z == 0.0 and _near(red, TARGET), red
+    assert blue.upright and blue.z == 0.0 and any(_near(blue, spot) for spot in SPARE), blue
+
+
+def test_an_unreachable_target_moves_nothing_and_says_why(make_station, run):
+    station = make_station([SimObject(1, "cube", "red", "large", 200.0, 200.0, 0.0, 0.0, LARGE)])
+    planner = Planner(station)
+    seen = {}
+
+    def scenario():
+        yield from planner.look()
+        seen["q"] = current_joints(station)
+        yield from planner.transfer(planner.find("red", "large"), 650.0, 0.0, 0.0)
+
+    status = run(station, "click_place", scenario())
+    assert "cannot reach (650, 0" in status and "nothing moved" in status, status
+    np.testing.assert_allclose(current_joints(station), seen["q"], atol=0.02)
+    assert _near(station.workcell.world.get(1), (200.0, 200.0), 1.0)
