@@ -46,6 +46,8 @@ APPROACH_MM = 45.0
 TRAVEL_MARGIN_MM = 35.0
 """Height above everything seen (and the held block) at which the arm travels (mm)."""
 MIN_TRAVEL_Z = 90.0
+HIGH_STEP_MM = 20.0
+"""Step (mm) by which the travel pose comes down when the travel height is out of reach."""
 RELEASE_ATTEMPTS = 3
 RELEASE_MARGIN_MM = 8.0
 """A release is done once the fingers are this much wider than the block (mm)."""
@@ -253,15 +255,11 @@ class Planner:
         poses = [pre, final.q]
         travel_z = self.clearance_z() if travel_z is None else travel_z
         above = target - APPROACH_MM * axis
-        if travel_z > above[2] + 5.0:
-            high = solve_ik((above[0], above[1], travel_z), final.pitch, final.roll, current=pre)
+        for z_high in np.arange(travel_z, above[2] + 5.0, -HIGH_STEP_MM):  # as high as reachable, up to travel
+            high = solve_ik((above[0], above[1], z_high), final.pitch, final.roll, current=pre)
             if high.ok:
                 poses.insert(0, high.best)
-            else:
-                tilted = plan_grasp(above[0], above[1], travel_z, yaw, pre, min_pitch=self.settings.min_pitch,
-                                    face_period=face_period)
-                if tilted.ok:
-                    poses.insert(0, tilted.q)
+                break
         return Path(tuple(poses))
 
     def check_reachable(self, x: float, y: float, z: float) -> None:

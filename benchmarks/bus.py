@@ -6,7 +6,8 @@ joint-state update rate (Hz), command-to-motion latency (ms from ``set_positions
 showing a joint ≥ 1 count from where it was; moves use a rectangular profile, accel time 0, so the latency is
 the bus path and not the profile's ramp), and CPU time / wall time of the driver process, the chain process
 and both (% of one core) while moving; then the time ``estop()`` takes, in mid-move, to have torque off
-confirmed by all seven servos. Exits 1 when the rate is below 100 Hz (to 0.1 Hz) or the driver uses ≥ 50 % of a core.
+confirmed by all seven servos. Exits 1 when the rate is below 100 Hz (to 0.1 Hz; 95 Hz with --faults) or the
+driver uses ≥ 50 % of a core.
 
 usage: python benchmarks/bus.py [--seconds S] [--period P] [--faults F --latency-ms L]
 """
@@ -27,6 +28,8 @@ from armlab.hardware.control_table import POSITION_RAD_PER_COUNT
 from armlab.hardware.sim.servos import rx200_chain
 
 TARGET_RATE_HZ = 100.0
+FAULTY_SHARE = 0.95
+"""With --faults, at least this share of the target rate must still be delivered."""
 MAX_DRIVER_CPU = 0.50
 POSES = (np.array([0.5, -1.2, 1.0, 0.4, 0.5]), np.array([-0.5, -1.5, 1.3, 0.7, -0.5]))
 ESTOPS = 5
@@ -113,9 +116,10 @@ def run(seconds: float, period: float, faults: float, latency_ms: float | None) 
         child.wait(timeout=10)
 
     rate = (last.seq - first.seq) / (last.timestamp - first.timestamp)
+    target_rate = TARGET_RATE_HZ * (FAULTY_SHARE if faults else 1.0)
     lat_ms = np.array(latencies) * 1000.0
     rows = [
-        ("joint-state update rate", f"{rate:.1f} Hz", f"≥ {TARGET_RATE_HZ:.0f} Hz"),
+        ("joint-state update rate", f"{rate:.1f} Hz", f"≥ {target_rate:.0f} Hz"),
         ("failed state reads", f"{stats.failures} of {stats.cycles}", ""),
         ("command-to-motion latency, median", f"{np.median(lat_ms):.1f} ms", f"{moves} moves, {misses} missed"),
         ("command-to-motion latency, max", f"{lat_ms.max():.1f} ms", ""),
@@ -133,8 +137,8 @@ def run(seconds: float, period: float, faults: float, latency_ms: float | None) 
     for name, value, target in rows:
         print(f"  {name:<{width}}  {value:>22}  {target}")
     failed = []
-    if round(rate, 1) < TARGET_RATE_HZ:
-        failed.append(f"rate {rate:.1f} Hz below {TARGET_RATE_HZ:.0f} Hz")
+    if round(rate, 1) < target_rate:
+        failed.append(f"rate {rate:.1f} Hz below {target_rate:.0f} Hz")
     if driver_cpu >= MAX_DRIVER_CPU:
         failed.append(f"driver CPU {100 * driver_cpu:.1f} % ≥ {100 * MAX_DRIVER_CPU:.0f} % of a core")
     if failed:

@@ -4,9 +4,12 @@ Every servo's model is read by ping before its registers are touched, and regist
 model's control table (``control_table.py``). Every failure becomes a ``ServoError`` whose message names the
 servo ID and joint, what failed and what to do: the SDK's communication result, the status packet's error
 number, or, when a reply carries the Alert bit, the Hardware Error Status bits. Transient communication errors
-are retried a bounded number of times; after a failed transaction the line is drained so that a late reply is
-never taken for the answer to the next request. A sync read succeeds for every listed servo or raises: partial
-or stale data is never returned. A vanished serial device raises ``PortLostError`` until ``reconnect()``.
+are retried a bounded number of times. Protocol 2.0 has no sequence numbers, so after a failed transaction the
+line must stay quiet (after a timeout, for a whole reply timeout) before the next request expecting replies, and
+a transaction that leaves unread bytes behind, or gets a reply of the wrong length, counts as failed: a late
+reply is not taken for the answer to a later request. A sync read succeeds for every listed servo or raises:
+partial or stale data is never returned. A vanished serial device raises ``PortLostError`` until
+``reconnect()``.
 
 Transactions are serialised by a lock with an urgent lane (``bus.urgent()``), so an e-stop waits for at most
 the one transaction in flight, never behind a queue of routine reads.

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 from armlab.errors import ArmLabError
+from armlab.motion import set_gripper
 from armlab.planning import EDGE_MM, Planner
 from armlab.routines import Routine
 from armlab.tasks.layouts import Slot
@@ -65,9 +66,14 @@ def unstack(planner: Planner, spare, keep=()) -> Routine:
 
 
 def recover(planner: Planner, spare) -> Routine:
-    """After a failed transfer: set down anything still held, then look again."""
+    """After a failed transfer: set down anything still held (or let go of it), then look again."""
     if planner.held is not None:
-        yield from planner.place(*planner.free_spot(planner.held.size, spare), 0.0)
+        try:
+            yield from planner.place(*planner.free_spot(planner.held.size, spare), 0.0)
+        except ArmLabError as error:
+            planner.station.machine.say(f"could not set the block aside ({error}); letting go")
+            planner.held = None
+            yield from set_gripper(planner.station, "open")
     yield from planner.look()
 
 

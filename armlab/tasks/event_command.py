@@ -3,6 +3,7 @@ workcell and print JSON with the score, the maximum, the time in simulated secon
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 import tempfile
@@ -39,14 +40,30 @@ def run_event(name: str, level: int, seed: int, speed: float = DEFAULT_SPEED, da
             "failure": failure, "status": "" if failure else status}
 
 
+def _open_window(args) -> int | None:
+    """Show the run in the station window if this installation has one; None when it has not."""
+    try:
+        from armlab.gui import main_window
+    except ImportError as error:
+        print(f"armlab: no station window ({error}); running headless", file=sys.stderr)
+        return None
+    run_station = getattr(main_window, "run_station", None)
+    if run_station is not None:
+        return run_station(event=args.name, level=args.level, seed=args.seed, speed=args.speed)
+    from armlab.gui import startup
+
+    print(f"armlab: the window opens on the {args.name} level {args.level} layout; press its event button",
+          file=sys.stderr)
+    window_args = argparse.Namespace(sim=True, port=None, camera=None, scene=f"{args.name}:{args.level}",
+                                     seed=args.seed, data_dir=None)
+    return startup.run(window_args)
+
+
 def _handle(args) -> int:
     if not args.headless:
-        try:
-            from armlab.gui.main_window import run_station
-        except ImportError:
-            print("armlab: the station window is not available; running headless", file=sys.stderr)
-        else:
-            return run_station(event=args.name, level=args.level, seed=args.seed, speed=args.speed)
+        status = _open_window(args)
+        if status is not None:
+            return status
     document = run_event(args.name, args.level, args.seed, args.speed)
     json.dump(document, sys.stdout, indent=2)
     print()

@@ -10,14 +10,28 @@ SPEED = 4.0
 """The workcell clock runs this many times real time (camera and joint-state rates stay at real-time rates)."""
 
 
-@pytest.fixture
-def window(qtbot, tmp_path):
-    """A shown MainWindow on a fresh simulated station (pick 'n sort level 1), with its first frame shown."""
-    station = simulated_station(tmp_path, scene=make_scene("pick_n_sort", 1, 0), speed=SPEED)
+def _window(qtbot, data_dir, speed):
+    station = simulated_station(data_dir, scene=make_scene("pick_n_sort", 1, 0), speed=speed)
     win = MainWindow(station)
     qtbot.addWidget(win)
     win.show()
     qtbot.waitUntil(lambda: win.result is not None, timeout=10000)
+    return win
+
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    """A shown MainWindow on a fresh simulated station (pick 'n sort level 1), with its first frame shown."""
+    win = _window(qtbot, tmp_path, SPEED)
     yield win
     win.shutdown()
-    station.close()
+    win.station.close()
+
+
+@pytest.fixture
+def realtime_window(qtbot, tmp_path):
+    """The same with the workcell in real time, as on the hardware (for timing the e-stop)."""
+    win = _window(qtbot, tmp_path, 1.0)
+    yield win
+    win.shutdown()
+    win.station.close()

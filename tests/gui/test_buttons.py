@@ -16,10 +16,12 @@ def test_arm_buttons_move_the_arm_and_switch_the_torque(qtbot, window):
     initialize(qtbot, window)
     opening = station.arm.gripper_opening_mm
     press(qtbot, window, "Close gripper")
-    qtbot.waitUntil(lambda: station.arm.gripper_opening_mm < opening - 10, timeout=10000)
+    qtbot.waitUntil(lambda: station.arm.gripper_status == "closed", timeout=10000)
     closed = station.arm.gripper_opening_mm
+    assert closed < opening - 20
     press(qtbot, window, "Open gripper")
-    qtbot.waitUntil(lambda: station.arm.gripper_opening_mm > closed + 10, timeout=10000)
+    qtbot.waitUntil(lambda: station.arm.gripper_status == "open", timeout=10000)
+    assert station.arm.gripper_opening_mm > closed + 20
 
     press(qtbot, window, "Torque off")
     wait_status(qtbot, window, "Torque off — the arm is limp")

@@ -90,7 +90,8 @@ def test_every_view_renders_and_is_saved_as_a_screenshot(qtbot, window):
 
 
 @pytest.mark.parametrize("trigger", ["button", "space", "escape"])
-def test_estop_during_a_move_turns_every_servo_off_within_50_ms(qtbot, window, trigger):
+def test_estop_during_a_move_turns_every_servo_off_within_50_ms(qtbot, realtime_window, trigger):
+    window = realtime_window
     initialize(qtbot, window)
     station = window.station
     window.machine.start("repeat", move_joints(station.control, np.array([1.0, 0.3, -0.2, 0.4, 0.5]), 6.0),
@@ -114,7 +115,6 @@ def test_estop_during_a_move_turns_every_servo_off_within_50_ms(qtbot, window, t
     watcher.join()
     elapsed = torque_off_at[0] - began
     assert not any(torques(station))
-    print("ESTOP", trigger, f"{elapsed * 1000:.1f} ms")
     assert elapsed < 0.050, f"{elapsed * 1000:.1f} ms"
     assert window.machine.state == "estop"
     qtbot.waitUntil(lambda: "EMERGENCY STOP" in window.status_label.text(), timeout=2000)

@@ -277,19 +277,22 @@ def test_gripper_stalls_on_a_block_and_reports_its_opening(arm, chain, clock, wa
 def test_faulty_bus_never_reports_a_wrong_position_and_keeps_95_percent_of_updates():
     """60 s of virtual time with 5 % of replies dropped or corrupted while the arm moves back and forth.
 
-    Timeouts are sized for a 2 ms adapter latency here, so that lost replies cost little time. Every published
-    state must match the chain's true angles shortly before its timestamp, and at least 95 % of the read cycles must
-    deliver a state (the absolute rate under faults depends on the machine: see benchmarks/bus.py --faults).
+    Timeouts are sized for a 2 ms adapter latency here, so that lost replies cost little time. The data of a
+    state was read after the previous state was published and before its own timestamp, so its angles must lie
+    within what the chain truly showed in that interval. At least 95 % of the read cycles must deliver a state
+    (the absolute rate under faults depends on the machine: see benchmarks/bus.py --faults).
     """
     clock = ScaledClock(4.0)
     with rx200_chain(clock) as chain, RX200(chain.port_name, clock, latency_ms=2.0) as arm:
-        truth: list[tuple[float, np.ndarray]] = []
+        truth: list[tuple[float, float, np.ndarray]] = []  # (clock before, clock after, true angles)
         states: dict[int, object] = {}
         done = threading.Event()
 
         def sample():
             while not done.is_set():
-                truth.append((clock.now(), true_angles(chain)))
+                before = clock.now()
+                angles = true_angles(chain)
+                truth.append((before, clock.now(), angles))
                 state = arm.state
                 states[state.seq] = state
                 time.sleep(0.002)
@@ -298,7 +301,6 @@ def test_faulty_bus_never_reports_a_wrong_position_and_keeps_95_percent_of_updat
         arm.next_state()
         chain.set_reply_faults(drop=0.025, corrupt=0.025, seed=7)
         first = arm.stats()
-        started = clock.now()
         sampler.start()
         goals = [np.array([0.8, -1.2, 1.0, 0.4, 0.6]), np.array([-0.8, -1.6, 1.4, 0.8, -0.6])]
         for i in range(30):
@@ -311,17 +313,20 @@ def test_faulty_bus_never_reports_a_wrong_position_and_keeps_95_percent_of_updat
     cycles, updates = last.cycles - first.cycles, last.updates - first.updates
     assert last.failures > first.failures  # the faults did hit the state reads
     assert updates >= 0.95 * cycles, f"only {updates} of {cycles} read cycles delivered a state"
-    times = np.array([t for t, _ in truth])
-    angles = np.array([a for _, a in truth])
+    after = np.array([t for _, t, _ in truth])
+    before = np.array([t for t, _, _ in truth])
+    angles = np.array([a for _, _, a in truth])
     checked = 0
-    for state in states.values():
-        if state.timestamp < started + 0.1 or state.timestamp > times[-1] - 0.1:
+    for seq, state in states.items():
+        previous = states.get(seq - 1)
+        if previous is None or previous.timestamp < after[0] or state.timestamp > before[-1]:
             continue
-        # The data was sampled at most one read (with retries, and the thread maybe kept off the CPU) before
-        # its timestamp.
-        window = (times >= state.timestamp - 0.3) & (times <= state.timestamp + 0.01)
-        low, high = angles[window].min(axis=0) - 0.004, angles[window].max(axis=0) + 0.004
-        assert np.all((low <= state.positions) & (state.positions <= high)), (state.seq, state.positions, low, high)
+        # Truth samples bracketing [previous.timestamp, state.timestamp]; within one move each joint is monotonic.
+        first_index = max(int(np.searchsorted(after, previous.timestamp)) - 1, 0)
+        last_index = int(np.searchsorted(before, state.timestamp, side="right")) + 1
+        window = angles[first_index:last_index]
+        low, high = window.min(axis=0) - 0.004, window.max(axis=0) + 0.004
+        assert np.all((low <= state.positions) & (state.positions <= high)), (seq, state.positions, low, high)
         checked += 1
     assert checked > 1000
 

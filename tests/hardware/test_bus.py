@@ -91,7 +91,8 @@ def test_sync_write_goal_pwm_and_positions(bus):
     assert (bus.read(1, "Goal_Position"), bus.read(6, "Goal_Position")) == (2100, 1990)
 
 
-def test_faulty_replies_are_retried_and_never_decoded_wrong(bus, chain):
+def test_faulty_replies_are_retried_and_never_decoded_wrong(chain):
+    bus = DynamixelBus(chain.port_name, latency_ms=2.0).open()  # short timeouts: lost replies cost little
     truth = bus.sync_read(range(1, 8), 44, 12)  # Velocity_Limit, Max/Min_Position_Limit: constant
     chain.set_reply_faults(drop=0.05, corrupt=0.05, seed=3)
     good = 0
@@ -103,6 +104,7 @@ def test_faulty_replies_are_retried_and_never_decoded_wrong(bus, chain):
             assert exc.comm_result in (sdk.COMM_RX_TIMEOUT, sdk.COMM_RX_CORRUPT)
         assert bus.read(4, "Min_Position_Limit", retries=6) == truth[4]["Min_Position_Limit"]
     assert good >= 100  # 3 attempts per sync read of 7 replies: 86 % expected
+    bus.close()
 
 
 def test_lost_port_is_reported_and_reconnect_reopens_it(bus, chain):
