@@ -65,6 +65,8 @@ LOOK_TIP = (0.0, 80.0, 200.0)
 """Where the tip waits while the camera looks: high over the arm's mount, out of the board's view (mm)."""
 PLACE_TOLERANCE_MM = 30.0
 """How far from its target a placed block may be found and still count as placed (mm)."""
+RELOCATE_MM = 80.0
+"""How far from where it was last seen (or from its target) a block is looked for again after a failure (mm)."""
 FOOTPRINT_MM = {"large": 28.0, "small": 20.0}
 """Radius (mm) of a circle around a block that keeps other blocks and fingers off it."""
 
@@ -343,30 +345,35 @@ class Planner:
         return sx, sy
 
     def _release(self, held: Held) -> Routine:
-        """Open until the fingers are clear of the block (an opening that stalls is commanded again)."""
+        """Open until the fingers read clear of the block (an opening that stalls is commanded again); if they
+        never do, say so and go on: the camera then tells whether the block was let go."""
         arm = self.station.arm
         for _ in range(RELEASE_ATTEMPTS):
             yield from set_gripper(self.station, "open")
             if (arm.gripper_opening_mm or 0.0) >= held.edge + RELEASE_MARGIN_MM:
                 return
-        raise RoutineError(f"the gripper does not open past {held.edge + RELEASE_MARGIN_MM:.0f} mm to let go of "
-                           f"the {held.color} block (it stays at {arm.gripper_opening_mm or 0.0:.0f} mm)")
+        self.station.machine.say(f"the gripper reads {arm.gripper_opening_mm or 0.0:.0f} mm after opening on the "
+                                 f"{held.color} block ({arm.gripper_status}); checking with the camera")
 
     def confirm(self, color: str, size: str, x: float, y: float, support_z: float, sent) -> Routine:
         """Look, find the placed block near (x, y) on ``support_z``, learn the arm's error from it; returns the
         Block. Raises BlockDropped when it is not there (fallen, toppled)."""
-        scene = yield from self.look()
-        top = support_z + EDGE_MM[size]
-        near = [b for b in scene.blocks if b.color == color and b.size == size and abs(b.z - top) < 12.0
-                and math.hypot(b.x - x, b.y - y) < PLACE_TOLERANCE_MM]
-        if not near:
+        yield from self.look()
+        block = self.placed(color, size, x, y, support_z)
+        if block is None:
             seen = self.find(color, size, near=(x, y))
             where = f"; nearest seen at ({seen.x:.0f}, {seen.y:.0f}, {seen.z:.0f}) mm" if seen else ""
             raise BlockDropped(f"the {color} {size} block is not at ({x:.0f}, {y:.0f}) mm on a {support_z:.0f} mm "
                                f"surface after placing it (it fell or toppled){where}")
-        block = min(near, key=lambda b: math.hypot(b.x - x, b.y - y))
         self.correction.learn(sent, (block.x, block.y))
         return block
+
+    def placed(self, color: str, size: str, x: float, y: float, support_z: float) -> Block | None:
+        """The seen block of ``color`` and ``size`` standing at (x, y) mm on a surface at ``support_z``, if any."""
+        top = support_z + EDGE_MM[size]
+        near = [b for b in self.scene.blocks if b.color == color and b.size == size and abs(b.z - top) < 12.0
+                and math.hypot(b.x - x, b.y - y) < PLACE_TOLERANCE_MM]
+        return min(near, key=lambda b: math.hypot(b.x - x, b.y - y), default=None)
 
     def transfer(self, block: Block, x: float, y: float, support_z: float | None = None,
                  finger_yaw: float | None = None, spare_spots=(), attempts: int = 3) -> Routine:
@@ -393,10 +400,12 @@ class Planner:
                 last = error
                 self.station.machine.say(f"{error}; looking again")
                 yield from self.look()
-                found = self.find(block.color, block.size, near=(block.x, block.y))
+                placed = self.placed(block.color, block.size, x, y, expected)
+                if placed is not None:
+                    return placed
+                found = (self.find(block.color, block.size, near=(block.x, block.y), radius=RELOCATE_MM)
+                         or self.find(block.color, block.size, near=(x, y), radius=RELOCATE_MM))
                 if found is None:
-                    if self.find(block.color, block.size, near=(x, y), radius=PLACE_TOLERANCE_MM):
-                        return self.find(block.color, block.size, near=(x, y), radius=PLACE_TOLERANCE_MM)
                     raise RoutineError(f"{error}; the block is no longer seen") from error
                 block = found
         raise RoutineError(f"gave up moving the {block.color} {block.size} block after {attempts} attempts: {last}")

@@ -31,13 +31,9 @@ READ_TIMEOUT_S = 5.0
 RETRY_S = 0.5
 
 
-def to_qimage(bgr: np.ndarray, size: tuple[int, int] | None = None) -> QImage:
-    """A QImage owning a copy of a BGR uint8 image, scaled to ``size`` (w, h) if given, in the 32-bit format
-    the screen uses, so painting it is a plain copy (safe to hand to another thread)."""
-    h, w = bgr.shape[:2]
-    if size is not None and size != (w, h) and min(size) > 0:
-        shrink = size[0] < w
-        bgr = cv2.resize(bgr, size, interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
+def to_qimage(bgr: np.ndarray) -> QImage:
+    """A QImage owning a copy of a BGR uint8 image, in the 32-bit format the screen paints without converting
+    (safe to hand to another thread)."""
     bgra = cv2.cvtColor(bgr, cv2.COLOR_BGR2BGRA)
     h, w = bgra.shape[:2]
     return QImage(bgra.data, w, h, bgra.strides[0], QImage.Format.Format_RGB32).copy()
@@ -45,13 +41,11 @@ def to_qimage(bgr: np.ndarray, size: tuple[int, int] | None = None) -> QImage:
 
 @dataclass(frozen=True)
 class FrameResult:
-    """One displayed frame: the view image (scaled for display) and its size before scaling (w, h px), the
-    view's name, the Frame (its depth serves the hover readout), the calibration and detections it was drawn
-    with, ``grabbed``/``rendered`` (time.perf_counter s) and ``skipped``: camera frames missed since the
-    previous result."""
+    """One displayed frame: the view image, the view's name, the Frame (its depth serves the hover readout),
+    the calibration and detections it was drawn with, ``grabbed``/``rendered`` (time.perf_counter s) and
+    ``skipped``: camera frames missed since the previous result."""
 
     image: QImage
-    source_size: tuple[int, int]
     view: str
     frame: Frame
     calibration: object | None
@@ -62,8 +56,7 @@ class FrameResult:
 
 
 class FrameWorker(QObject):
-    """Grab → overlay → QImage, in its own thread. ``view`` and ``display_size`` (w, h px on screen; None: as
-    rendered) may be set from any thread."""
+    """Grab → overlay → QImage, in its own thread. ``view`` may be set from any thread."""
 
     frame_ready = pyqtSignal(object)
     message = pyqtSignal(str)
@@ -74,7 +67,6 @@ class FrameWorker(QObject):
         self.overlays = overlays
         self.calibration = calibration
         self.view = VIEWS[0]
-        self.display_size: tuple[int, int] | None = None
         self._warp = BirdseyeWarp()
         self._stopped = threading.Event()
         self._lock = threading.Lock()
@@ -133,10 +125,8 @@ class FrameWorker(QObject):
     def process(self, frame: Frame, grabbed: float, skipped: int = 0) -> FrameResult:
         """Render the current view of ``frame`` into a FrameResult."""
         view, cal, found = self.view, self.calibration(), self.overlays()
-        bgr = render_view(view, frame, cal, found, self._warp)
-        image = to_qimage(bgr, self.display_size)
-        source = (bgr.shape[1], bgr.shape[0])
-        return FrameResult(image, source, view, frame, cal, found, grabbed, time.perf_counter(), skipped)
+        image = to_qimage(render_view(view, frame, cal, found, self._warp))
+        return FrameResult(image, view, frame, cal, found, grabbed, time.perf_counter(), skipped)
 
     def _problem(self, text: str) -> None:
         if text != self._last_problem:

@@ -338,8 +338,7 @@ class MainWindow(QMainWindow):
         if self._closed:
             return
         self.result = result
-        self.video.set_image(result.image, result.source_size)
-        self.worker.display_size = self.video.display_size()
+        self.video.set_image(result.image)
         self.frames_shown += 1
         if self.mouse is not None:
             self._show_hover()
@@ -378,7 +377,7 @@ class MainWindow(QMainWindow):
         if reading is None or reading.world is None:
             self.say("No world point there (no depth or no calibration): click on the board or a block")
             return
-        mode, self.click_mode = self.click_mode, None
+        mode = self.click_mode
         self._end_click_mode()
         x, y, z = reading.world
         function = "click_grab" if mode == "grab" else "click_place"
@@ -440,6 +439,8 @@ class MainWindow(QMainWindow):
     def _direct_control(self, on: bool) -> None:
         if on:
             state = self.station.arm.state
+            if state is None:
+                self.say("No joint state from the arm yet: check that it is connected and powered")
             if state is None or not self._start(State.MANUAL, None, "Manual — move the joints with the sliders"):
                 self.sliders.enable.setChecked(False)
                 return

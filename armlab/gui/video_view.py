@@ -47,7 +47,6 @@ class VideoView(QWidget):
     def __init__(self, parent=None):
         super().__init__(parent)
         self._image: QImage | None = None
-        self._source_size = IMAGE_SIZE
         self.setMouseTracking(True)
         self.setMinimumSize(480, 270)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
@@ -58,20 +57,15 @@ class VideoView(QWidget):
 
     @property
     def image_size(self) -> tuple[int, int]:
-        """Size (w, h px) of the image before it was scaled for display: what (u, v) refer to."""
-        return self._source_size
+        if self._image is None:
+            return IMAGE_SIZE
+        return self._image.width(), self._image.height()
 
     def image_rect(self) -> tuple[float, float, float, float]:
         return fit_rect(*self.image_size, self.width(), self.height())
 
-    def display_size(self) -> tuple[int, int]:
-        """Size (w, h px) the image is painted at now."""
-        _, _, w, h = self.image_rect()
-        return round(w), round(h)
-
-    def set_image(self, image: QImage, source_size: tuple[int, int]) -> None:
-        """Show ``image``, rendered from a ``source_size`` image (scaled to fit if it is another size)."""
-        self._image, self._source_size = image, source_size
+    def set_image(self, image: QImage) -> None:
+        self._image = image
         self.update()
 
     def to_widget(self, u: float, v: float) -> QPointF:
@@ -85,11 +79,7 @@ class VideoView(QWidget):
         painter = QPainter(self)
         painter.fillRect(self.rect(), QColor(0, 0, 0))
         if self._image is not None:
-            x, y, w, h = self.image_rect()
-            if (self._image.width(), self._image.height()) == self.display_size():
-                painter.drawImage(QPointF(round(x), round(y)), self._image)
-            else:
-                painter.drawImage(QRectF(x, y, w, h), self._image)
+            painter.drawImage(QRectF(*self.image_rect()), self._image)
         painter.end()
 
     def mouseMoveEvent(self, event) -> None:

@@ -528,25 +528,28 @@ class DynamixelBus:
                 self._sync_reads[key] = group
 
         def attempt():
+            # The group object is shared by every caller of this read, so its replies are copied out here,
+            # under the bus lock, before another thread can run the same read.
             result = group.txRxPacket()
-            if result == sdk.COMM_SUCCESS and any(len(group.data_dict[i]) != length for i in ids):
+            replies = {i: bytes(group.data_dict[i]) for i in ids} if result == sdk.COMM_SUCCESS else {}
+            if replies and any(len(data) != length for data in replies.values()):
                 result = sdk.COMM_RX_CORRUPT  # a reply to some other request
-            return None, result, 0
+            return replies, result, 0
 
         for _ in range(1 + self.retries):
-            _, result, _ = self._io(attempt)
+            replies, result, _ = self._io(attempt)
             if result not in _TRANSIENT:
                 break
         if result != sdk.COMM_SUCCESS:
             raise self._comm_error(None, f"sync read of {length} bytes from {start}", result, ids)
         out = {}
         for servo_id in ids:
+            data = replies[servo_id]
             values = {}
             for reg in table_for(self.models[servo_id]).values():
                 if start <= reg.address and reg.address + reg.size <= start + length:
-                    if not group.isAvailable(servo_id, reg.address, reg.size):
-                        raise self._comm_error(servo_id, f"sync read of {reg.name}", sdk.COMM_RX_CORRUPT)
-                    raw = group.getData(servo_id, reg.address, reg.size)
+                    offset = reg.address - start
+                    raw = int.from_bytes(data[offset : offset + reg.size], "little")
                     values[reg.name] = to_signed(raw, reg.size) if reg.signed else raw
             out[servo_id] = values
         return out

@@ -22,7 +22,10 @@ from armlab.tasks.arrange import arrange, recover, unstack
 from armlab.tasks.layouts import SORT_LARGE, SORT_SMALL, Slot, buffer_spots, line, rainbow, stack
 
 TOWER_SPOT = (0.0, 200.0)
-"""Where To the sky builds its tower (mm): close enough in for the highest placement."""
+"""Where To the sky builds its tower (mm) when it is clear: close enough in for the highest placement."""
+TOWER_SPOTS = (TOWER_SPOT, (-100.0, 180.0), (100.0, 180.0), (0.0, 150.0), (-150.0, 150.0), (150.0, 150.0))
+TOWER_CLEARANCE_MM = 100.0
+"""No other block may stand this close to the tower (fingers grasping it would knock the tower)."""
 FEED_SPOTS = ((-150.0, 150.0), (150.0, 150.0), (-200.0, 250.0), (200.0, 250.0))
 """Where, in simulation, a team member sets down the next block for To the sky (mm)."""
 SKY_RETRIES = 3
@@ -123,14 +126,14 @@ def _clear_line(planner: Planner, rows, x0: float, pitch: float, size: str) -> l
 
 
 def line_em_up(station, level: int) -> Routine:
-    """Rainbow lines: large at y = 320, small at y = 220 (W24 Event 3)."""
+    """Rainbow lines: large near y = 285, small near y = 190, each on a row clear of distractors (W24 Event 3)."""
     planner, start = yield from _begin(station)
-    keep = [(0.0, 320.0, 170.0), (0.0, 210.0, 160.0)]
+    keep = [(0.0, 285.0, 170.0), (0.0, 190.0, 160.0)]
     spare = buffer_spots(keep_out=keep)
     yield from unstack(planner, spare)
-    slots = _clear_line(planner, (320.0, 340.0, 300.0), -120.0, 48.0, "large")
+    slots = _clear_line(planner, (285.0, 300.0, 270.0), -120.0, 48.0, "large")
     if level > 1:
-        slots += _clear_line(planner, (220.0, 200.0, 240.0, 180.0), -105.0, 42.0, "small")
+        slots += _clear_line(planner, (190.0, 175.0, 205.0), -105.0, 42.0, "small")
     return (yield from arrange(planner, slots, spare, start + EVENTS["line_em_up"].time_limit_s, LINE_FINGERS))
 
 
@@ -147,9 +150,9 @@ def stack_em_high(station, level: int) -> Routine:
     return (yield from arrange(planner, slots, spare, start + EVENTS["stack_em_high"].time_limit_s))
 
 
-def _feed(station, planner: Planner) -> None:
+def _feed(station, planner: Planner, tower) -> None:
     """Simulation only: like a team member, set a large block down on a free feed spot when none is left."""
-    loose = [b for b in planner.scene.blocks if math.hypot(b.x - TOWER_SPOT[0], b.y - TOWER_SPOT[1]) > 40]
+    loose = [b for b in planner.scene.blocks if math.hypot(b.x - tower[0], b.y - tower[1]) > 40]
     if loose or station.workcell is None:
         return
     world = station.workcell.world
@@ -158,30 +161,41 @@ def _feed(station, planner: Planner) -> None:
     world.add(SimObject(new_id, "cube", "red", "large", *spot, 0.0, 0.0, default_dims("cube", "large")))
 
 
+def _tower_spot(planner: Planner) -> tuple[float, float]:
+    """The first tower spot with no block or object seen within TOWER_CLEARANCE_MM."""
+    things = [(b.x, b.y) for b in planner.scene.blocks] + [(d.x, d.y) for d in planner.scene.distractors]
+    for x, y in TOWER_SPOTS:
+        if all(math.hypot(x - tx, y - ty) > TOWER_CLEARANCE_MM for tx, ty in things):
+            return x, y
+    return TOWER_SPOT
+
+
 def to_the_sky(station, level: int) -> Routine:
-    """As high a tower of large blocks as the arm can reach (bonus event)."""
+    """As high a tower of large blocks as the arm can reach (bonus event); blocks are never taken from
+    next to the tower."""
     planner, start = yield from _begin(station)
-    planner.reserved.append((*TOWER_SPOT, 40.0))
-    spare = buffer_spots(keep_out=[(*TOWER_SPOT, 60.0)])
-    limit = tower_limit()
+    tower = _tower_spot(planner)
+    planner.reserved.append((*tower, TOWER_CLEARANCE_MM))
+    spare = buffer_spots(keep_out=[(*tower, TOWER_CLEARANCE_MM)])
+    limit = tower_limit(*tower)
     deadline = start + EVENTS["to_the_sky"].time_limit_s
     height = 0
     for _ in range(limit + SKY_RETRIES):
         if station.clock.now() > deadline:
             return f"time is up with a tower of {height}"
-        _feed(station, planner)
+        _feed(station, planner, tower)
         yield from planner.look()
-        height = round(planner.surface_at(*TOWER_SPOT) / EDGE_MM["large"])
+        height = round(planner.surface_at(*tower, radius=20.0) / EDGE_MM["large"])
         if height >= limit:
             return f"tower of {height} blocks, the arm's limit"
         loose = [b for b in planner.scene.blocks if b.size == "large"
-                 and math.hypot(b.x - TOWER_SPOT[0], b.y - TOWER_SPOT[1]) > 40]
+                 and math.hypot(b.x - tower[0], b.y - tower[1]) > 40]
         if not loose:
             return f"tower of {height}: no more blocks"
-        block = min(loose, key=lambda b: math.hypot(b.x - TOWER_SPOT[0], b.y - TOWER_SPOT[1]))
+        block = max(loose, key=lambda b: math.hypot(b.x - tower[0], b.y - tower[1]))
         station.machine.say(f"To the sky: block {height + 1} of {limit}")
         try:
-            yield from planner.transfer(block, *TOWER_SPOT, height * EDGE_MM["large"], spare_spots=spare)
+            yield from planner.transfer(block, *tower, height * EDGE_MM["large"], spare_spots=spare)
         except ArmLabError as error:
             station.machine.say(f"To the sky: {error}; going on")
             yield from recover(planner, spare)

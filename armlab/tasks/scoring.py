@@ -117,9 +117,10 @@ def pick_n_stack(objects, level: int, elapsed_s: float, limit_s: float) -> Score
     return Score(points, 40 * len(all_cubes) + 20 * level, (f"{good}/{len(all_cubes)} in stacks of three",))
 
 
-def _line_score(blocks) -> tuple[int, int, str]:
-    """(points, max points, note) of the blocks of one size meant to form one rainbow line."""
-    n_max = 30 * len(blocks) + 20
+def _line_score(blocks, total: int) -> tuple[int, int, str]:
+    """(points, max points, note) of the upright ``blocks`` of one size meant to form one rainbow line, out of
+    ``total`` blocks of that size."""
+    n_max = 30 * total + 20
     if len(blocks) < 2:
         return 30 * len(blocks), n_max, "line of one"
     xy = np.array([(b.x, b.y) for b in blocks])
@@ -150,7 +151,8 @@ def line_em_up(objects, level: int, distractors_touched: bool) -> Score:
     points, max_points, details = 0, 100 if level == 3 else 0, []
     sizes = ("large",) if level == 1 else ("large", "small")
     for size in sizes:
-        p, m, note = _line_score(_cubes(objects, size))
+        total = sum(o.kind == "cube" and o.size == size for o in objects)
+        p, m, note = _line_score(_cubes(objects, size), total)
         points, max_points = points + p, max_points + m
         details.append(f"{size} {note}")
     perfect = points == max_points - (100 if level == 3 else 0)

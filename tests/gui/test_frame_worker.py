@@ -48,7 +48,7 @@ def test_a_failing_camera_is_reported_once_and_its_return_too(frame, monkeypatch
     assert messages == ["Camera: camera unplugged: plug it back into a USB 3 port", "Camera frames are arriving again"]
     assert [r.frame.frame_number for r in results] == [6, 8, 10]
     assert [r.skipped for r in results] == [0, 1, 1]
-    assert results[0].image.width() == 1280 and results[0].source_size == (1280, 720)
+    assert (results[0].image.width(), results[0].image.height()) == (1280, 720)
     assert results[0].rendered >= results[0].grabbed
 
 

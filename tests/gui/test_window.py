@@ -35,8 +35,7 @@ def test_window_opens_on_the_simulated_workcell(qtbot, window):
     wait_frames(qtbot, window, 2)
     assert "SIMULATION" in window.windowTitle()
     assert "simulated workcell" in window.status_label.text()
-    assert window.result.source_size == (1280, 720)
-    assert (window.result.image.width(), window.result.image.height()) == window.video.display_size()
+    assert (window.result.image.width(), window.result.image.height()) == (1280, 720)
     assert window.buttons["EMERGENCY STOP"].isEnabled()
 
 
@@ -82,7 +81,7 @@ def test_every_view_renders_and_is_saved_as_a_screenshot(qtbot, window):
             qtbot.waitUntil(lambda: len(window.result.overlays.tags) == 4, timeout=10000)
         qtbot.waitUntil(lambda n=name: window.result.view == n, timeout=5000)
         image = window.result.image
-        assert window.result.source_size == (1280, 720)
+        assert (image.width(), image.height()) == (1280, 720)
         assert "Not calibrated" not in window.status_label.text()
         slug = name.lower().replace("'", "").replace("-", "")
         assert image.save(str(SCREENSHOTS / f"view-{slug}.png"), "PNG", FAST_PNG)
