@@ -115,9 +115,9 @@ def _print_json(document) -> int:
 
 
 def _run_calibrate(args: argparse.Namespace) -> int:
+    from armlab.board import DEFAULT_BOARD, load_board
     from armlab.hardware.frame_folder import load_frame
     from armlab.vision.apriltags import TagDetector
-    from armlab.vision.board import DEFAULT_BOARD, load_board
     from armlab.vision.calibration import calibrate, calibration_to_dict, save_calibration
 
     frame = load_frame(args.frame_dir)

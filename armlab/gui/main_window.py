@@ -32,6 +32,7 @@ from PyQt6.QtWidgets import (
     QWidget,
 )
 
+from armlab.board import DEFAULT_BOARD
 from armlab.errors import ArmLabError
 from armlab.gui import readouts
 from armlab.gui.commands import DirectControl, Watch
@@ -46,7 +47,6 @@ from armlab.gui.views import VIEWS
 from armlab.hardware.frame_folder import save_frame
 from armlab.statemachine import State
 from armlab.tasks.basic import calibrate_camera, go_to_sleep, initialize
-from armlab.vision.board import DEFAULT_BOARD
 
 log = logging.getLogger("armlab.station")
 

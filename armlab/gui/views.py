@@ -15,9 +15,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from armlab.board import DEFAULT_BOARD, BoardLayout
 from armlab.vision.apriltags import draw_tags
 from armlab.vision.block_drawing import draw_detections
-from armlab.vision.board import DEFAULT_BOARD, BoardLayout
 from armlab.vision.calibration import Calibration
 
 VIEWS = ("Video", "Depth", "Tags", "Grid", "Bird's-eye", "Blocks")

@@ -28,8 +28,8 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from armlab.board import DEFAULT_BOARD, BoardLayout
 from armlab.errors import CalibrationError, HardwareError
-from armlab.vision.board import DEFAULT_BOARD, BoardLayout
 from armlab.vision.calibration import Calibration
 from armlab.vision.colors import ColorTable, default_colors
 from armlab.vision.heightmap import WorldMaps, world_maps

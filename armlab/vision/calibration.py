@@ -18,11 +18,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from armlab.board import DEFAULT_BOARD, BoardLayout
 from armlab.errors import BadFileError, CalibrationError
 from armlab.files import write_json_atomic
 from armlab.kinematics.transforms import invert
 from armlab.vision.apriltags import TagDetector
-from armlab.vision.board import DEFAULT_BOARD, BoardLayout
 from armlab.vision.camera_model import distort_normalised, project_points, sample_depth, undistort_pixels
 from armlab.vision.depth_correction import DepthCorrection, board_plane_depth, fit_depth_correction
 from armlab.vision.extrinsics import refine_with_points, solve_pnp, solve_rigid

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from armlab.board import BoardLayout
 from armlab.errors import CalibrationError
 from armlab.kinematics.transforms import invert, rot_x, transform
-from armlab.vision.board import BoardLayout
 from armlab.vision.camera_model import back_project, project_points, sample_depth, undistort_pixels
 
 MIN_TAGS = 3

@@ -15,8 +15,8 @@ from collections import OrderedDict
 import cv2
 import numpy as np
 
+from armlab.board import BoardLayout
 from armlab.kinematics.arm_shape import arm_solids
-from armlab.vision.board import BoardLayout
 from armlab.vision.calibration import Calibration
 
 CYLINDER_SIDES = 16

@@ -17,7 +17,6 @@ from armlab.hardware.sim.render import (
     Renderer,
     lab_camera,
     lab_extrinsic,
-    tag_corners_world,
 )
 from armlab.hardware.sim.tags import tag_bitmap
 from armlab.hardware.sim.workcell import ARM_SERVO_IDS, Workcell
@@ -94,7 +93,7 @@ def test_board_tags_are_detected_at_their_projections():
     found = {d.tag_id: d for d in det.detect(cv2.cvtColor(frame.color, cv2.COLOR_BGR2GRAY))}
     assert sorted(found) == [1, 2, 3, 4]
     for tag in world.tags:
-        uv, _ = renderer.model.project(tag_corners_world(tag))
+        uv, _ = renderer.model.project(tag.corners())
         assert np.abs(found[tag.id].corners - 0.5 - uv).max() < 0.5
         assert at(frame.labels, uv.mean(axis=0)) == LABEL_TAG + tag.id
 

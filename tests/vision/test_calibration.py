@@ -151,7 +151,7 @@ def test_depth_all_zero_is_refused(tag_detector):
     with pytest.raises(CalibrationError, match="depth image is empty"):
         calibrate(replace(frame, depth=np.zeros_like(frame.depth)), detector=tag_detector)
     detections = tag_detector.detect(frame.color)
-    from armlab.vision.board import DEFAULT_BOARD
+    from armlab.board import DEFAULT_BOARD
 
     with pytest.raises(CalibrationError, match="no data at the AprilTags"):
         solve_rigid(detections, np.zeros(frame.depth.shape), DEFAULT_BOARD, frame.K, frame.distortion)

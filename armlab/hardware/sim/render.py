@@ -421,14 +421,6 @@ def tag_pose(tag) -> np.ndarray:
     return transform(rot_z(tag.yaw), (tag.x, tag.y, tag.z))
 
 
-def tag_corners_world(tag) -> np.ndarray:
-    """World corners (4, 3) of the tag's detection square in pupil_apriltags' order: (−1,+1), (+1,+1), (+1,−1),
-    (−1,−1) in the tag frame with y down, i.e. bottom-left, bottom-right, top-right, top-left as seen from above."""
-    h = tag.size_mm / 2
-    local = np.array([[-h, -h, 0.0, 1.0], [h, -h, 0.0, 1.0], [h, h, 0.0, 1.0], [-h, h, 0.0, 1.0]])
-    return (local @ tag_pose(tag).T)[:, :3]
-
-
 # ---------------------------------------------------------------------------------------------- renderer
 
 

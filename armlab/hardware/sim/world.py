@@ -48,6 +48,7 @@ from functools import cached_property
 
 import numpy as np
 
+from armlab.board import DEFAULT_BOARD, TagSpec
 from armlab.kinematics.fk import fk_pox, joint_frames
 from armlab.kinematics.geometry import RX200, ArmGeometry
 from armlab.kinematics.gripper import angle_from_opening, opening_from_angle
@@ -203,29 +204,7 @@ def _bounding_rectangle(points: np.ndarray, yaw: float) -> np.ndarray:
     )
 
 
-@dataclass(frozen=True)
-class TagPlacement:
-    """An AprilTag lying flat, face up: centre (x, y, z) mm, yaw rad, ``size_mm`` = black-border edge."""
-
-    id: int
-    x: float
-    y: float
-    z: float = 0.0
-    yaw: float = 0.0
-    size_mm: float = 25.0
-
-    @property
-    def printed_mm(self) -> float:
-        """Edge of the printed tag including its white ring (9/5 of the detection square), mm."""
-        return self.size_mm * 9.0 / 5.0
-
-
-BOARD_TAGS = (
-    TagPlacement(1, -250.0, -25.0),
-    TagPlacement(2, 250.0, -25.0),
-    TagPlacement(3, 250.0, 275.0),
-    TagPlacement(4, -250.0, 275.0),
-)
+BOARD_TAGS = DEFAULT_BOARD.tags
 """The four board tags (z = 0), as every ArmLab station places them."""
 
 ELEVATED_TAG_SPOTS = {
@@ -239,11 +218,11 @@ PEDESTAL_ID_BASE = 1000
 """A pedestal carrying tag n has object id PEDESTAL_ID_BASE + n."""
 
 
-def elevated_tag(tag_id: int, x: float, y: float, height: float) -> tuple[TagPlacement, SimObject]:
+def elevated_tag(tag_id: int, x: float, y: float, height: float) -> tuple[TagSpec, SimObject]:
     """An elevated tag: the tag at ``height`` mm on the top face of a grey pedestal box centred at (x, y)."""
     dx, dy, _ = default_dims("pedestal")
     pedestal = SimObject(PEDESTAL_ID_BASE + tag_id, "pedestal", "gray", "large", x, y, 0.0, 0.0, (dx, dy, height))
-    return TagPlacement(tag_id, x, y, height), pedestal
+    return TagSpec(tag_id, x, y, height), pedestal
 
 
 def elevated_tags(spots: dict[int, tuple[float, float, float]] | None = None):
@@ -567,7 +546,7 @@ class World:
             return self._version
 
     @property
-    def tags(self) -> tuple[TagPlacement, ...]:
+    def tags(self) -> tuple[TagSpec, ...]:
         return self._tags
 
     @property

@@ -1,4 +1,4 @@
-"""The board as the vision code knows it: AprilTag positions and the 50 mm grid (world frame, mm, rad).
+"""The board: AprilTag positions and the 50 mm grid (world frame, mm, rad), shared by vision and simulation.
 
 A tag lies flat on its ``z``; ``yaw`` 0 means its top edge faces +y. Its ``size_mm`` is the detection square
 (the black-border edge). The grid's vertical lines lie at x multiples of 50 mm, its horizontal lines 25 mm off
@@ -34,6 +34,11 @@ class TagSpec:
     @property
     def center(self) -> np.ndarray:
         return np.array([self.x, self.y, self.z])
+
+    @property
+    def printed_mm(self) -> float:
+        """Edge of the printed tag including its white ring (9/5 of the detection square), mm."""
+        return self.size_mm * 9.0 / 5.0
 
     def corners(self, quarter_turns: int = 0) -> np.ndarray:
         """World corners (4×3) in detection order (tag frame (−1,+1), (+1,+1), (+1,−1), (−1,−1), y down).
