@@ -8,7 +8,6 @@ tick the state machine (100 Hz) and refresh the readouts (20 Hz). Nothing here w
 
 from __future__ import annotations
 
-import contextlib
 import datetime as dt
 import logging
 
@@ -41,15 +40,26 @@ from armlab.gui.frame_worker import CameraThread, FrameResult, FrameWorker
 from armlab.gui.log_panel import LogPanel
 from armlab.gui.panels import ReadoutPanel, SliderPanel
 from armlab.gui.plots import History, PlotPanel
-from armlab.gui.task_hooks import EVENTS, LEVELS, Unavailable, event_routine, task_attribute
 from armlab.gui.video_view import VideoView
 from armlab.gui.views import VIEWS
 from armlab.hardware.frame_folder import save_frame
 from armlab.statemachine import State
+from armlab.tasks import click, teach
 from armlab.tasks.basic import calibrate_camera, go_to_sleep, initialize
+from armlab.tasks.events import EVENTS
 
 log = logging.getLogger("armlab.station")
 
+EVENT_BUTTONS = (
+    ("Pick 'n sort", "pick_n_sort"),
+    ("Pick 'n stack", "pick_n_stack"),
+    ("Line 'em up", "line_em_up"),
+    ("Stack 'em high", "stack_em_high"),
+    ("To the sky", "to_the_sky"),
+    ("Sort 'n stack", "sort_n_stack"),
+)
+"""(button caption, event name) of each competition event."""
+LEVELS = (1, 2, 3)
 TICK_MS = 10
 READOUT_MS = 50
 PLOT_EVERY = 5
@@ -83,7 +93,7 @@ class MainWindow(QMainWindow):
         self.hover_frame = -1  # number of the camera frame the hover readout shows
         self.click_mode: str | None = None
         self.frames_shown = 0
-        self.teacher = None
+        self.teacher = teach.Teacher()
         self.tuner = None
         self._announce_after: int | None = None
         self._ticks = 0
@@ -267,8 +277,8 @@ class MainWindow(QMainWindow):
         self.level.addItems([f"Level {n}" for n in LEVELS])
         self.level.setFocusPolicy(Qt.FocusPolicy.NoFocus)
         grid.addWidget(self.level, 0, 0, 1, 2)
-        for i, (caption, name) in enumerate(EVENTS):
-            grid.addWidget(self._button(caption, lambda n=name, c=caption: self.start_event(n, c)), 1 + i // 2, i % 2)
+        for i, (caption, name) in enumerate(EVENT_BUTTONS):
+            grid.addWidget(self._button(caption, lambda n=name: self.start_event(n)), 1 + i // 2, i % 2)
         layout.addWidget(events)
         layout.addStretch(1)
         return panel
@@ -299,10 +309,10 @@ class MainWindow(QMainWindow):
             routine.close()
         return started
 
-    def _run_hook(self, state: str, module: str, function: str, what: str, status: str, *args) -> None:
-        """Start ``armlab.tasks.<module>.<function>(station, *args)`` in ``state``, or say why it cannot run."""
+    def _run_routine(self, state: str, make_routine, status: str, *args) -> None:
+        """Start ``make_routine(station, *args)`` in ``state``, or say why it cannot run."""
         try:
-            routine = task_attribute(module, function, what)(self.station, *args)
+            routine = make_routine(self.station, *args)
         except ArmLabError as error:
             self.say(str(error))
             return
@@ -380,10 +390,9 @@ class MainWindow(QMainWindow):
         mode = self.click_mode
         self._end_click_mode()
         x, y, z = reading.world
-        function = "click_grab" if mode == "grab" else "click_place"
+        routine = click.click_grab if mode == "grab" else click.click_place
         state = State.CLICK_GRAB if mode == "grab" else State.CLICK_PLACE
-        self._run_hook(state, "click", function, f"Click to {mode}",
-                       f"Click to {mode} at ({x:+.0f}, {y:+.0f}, {z:+.0f}) mm…", (x, y))
+        self._run_routine(state, routine, f"Click to {mode} at ({x:+.0f}, {y:+.0f}, {z:+.0f}) mm…", (x, y))
 
     def set_click_mode(self, mode: str, on: bool) -> None:
         other = "Click to place" if mode == "grab" else "Click to grab"
@@ -433,8 +442,7 @@ class MainWindow(QMainWindow):
         command = control.gripper_open() if open_it else control.gripper_close()
         what = "Opening the gripper" if open_it else "Closing the gripper"
         self.watch.add(what, command, lambda _: f"{what}…")
-        with contextlib.suppress(Unavailable):  # without teach-and-repeat no waypoint needs the gripper state
-            self._teacher().gripper = "open" if open_it else "closed"
+        self.teacher.gripper = "open" if open_it else "closed"
 
     def _direct_control(self, on: bool) -> None:
         if on:
@@ -514,16 +522,10 @@ class MainWindow(QMainWindow):
 
     # --- teach and repeat, events ----------------------------------------------------------------------------
 
-    def _teacher(self):
-        """The waypoint store, made on first use; Unavailable when teach-and-repeat is not installed."""
-        if self.teacher is None:
-            self.teacher = task_attribute("teach", "Teacher", "Teach and repeat")()
-        return self.teacher
-
     def _teach(self, action) -> None:
         """Run ``action(teacher)`` and show the message it returns, or what went wrong."""
         try:
-            self.say(action(self._teacher()))
+            self.say(action(self.teacher))
         except ArmLabError as error:
             self.say(str(error))
 
@@ -539,13 +541,9 @@ class MainWindow(QMainWindow):
 
     def repeat_waypoints(self) -> None:
         cycles = self.repeat_count.value()
-        try:
-            waypoints = list(self._teacher().waypoints)
-        except ArmLabError as error:
-            self.say(str(error))
-            return
-        self._run_hook(State.REPEAT, "teach", "repeat", "Repeat", f"Repeating {len(waypoints)} waypoints "
-                       f"{cycles} time(s)…", waypoints, cycles)
+        waypoints = list(self.teacher.waypoints)
+        self._run_routine(State.REPEAT, teach.repeat, f"Repeating {len(waypoints)} waypoints {cycles} time(s)…",
+                          waypoints, cycles)
 
     def save_waypoints(self, path=None) -> None:
         path = path or self._ask_path(QFileDialog.getSaveFileName, "Save waypoints")
@@ -562,13 +560,14 @@ class MainWindow(QMainWindow):
         path, _ = dialog(self, title, str(self.station.data_dir / "waypoints.json"), "Waypoints (*.json)")
         return path
 
-    def start_event(self, name: str, caption: str) -> None:
-        try:
-            routine, status = event_routine(self.station, name, caption, LEVELS[self.level.currentIndex()])
-        except ArmLabError as error:
-            self.say(str(error))
+    def start_event(self, name: str) -> None:
+        event, level = EVENTS[name], LEVELS[self.level.currentIndex()]
+        if level not in event.levels:
+            levels = ", ".join(str(n) for n in event.levels)
+            self.say(f"{event.title} has level {levels} only; choose another level")
             return
-        self._start(name, routine, status)
+        self._run_routine(name, event.routine, f"{event.title} level {level} (time limit {event.time_limit_s:.0f} s)…",
+                          level)
 
     def export_plots(self) -> None:
         try:

@@ -155,11 +155,10 @@ def test_click_to_grab_and_click_to_place_move_the_block(qtbot, window):
 
 
 def test_event_buttons_start_their_event_at_the_chosen_level(qtbot, window):
-    pytest.importorskip("armlab.tasks.events")
-    from armlab.gui.task_hooks import EVENTS
+    from armlab.gui.main_window import EVENT_BUTTONS
 
     calibrate(qtbot, window)
-    for caption, name in EVENTS:
+    for caption, name in EVENT_BUTTONS:
         press(qtbot, window, caption)
         assert window.machine.state == name, (caption, window.status_label.text())
         assert "level 1 (time limit" in window.status_label.text()

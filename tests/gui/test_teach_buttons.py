@@ -2,10 +2,7 @@
 waypoint file is refused and nothing is loaded from it."""
 
 import numpy as np
-import pytest
 from gui_helpers import initialize, press, wait_idle, wait_status
-
-pytest.importorskip("armlab.tasks.teach")
 
 POSES = (np.array([0.4, -0.2, 0.3, 0.5, 0.0]), np.array([-0.4, 0.1, 0.0, 0.6, 0.3]))
 
