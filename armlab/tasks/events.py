@@ -28,6 +28,8 @@ TOWER_CLEARANCE_MM = 100.0
 """No other block may stand this close to the tower (fingers grasping it would knock the tower)."""
 FEED_SPOTS = ((-150.0, 150.0), (150.0, 150.0), (-200.0, 250.0), (200.0, 250.0))
 """Where, in simulation, a team member sets down the next block for To the sky (mm)."""
+STACK_SPOTS = ((-150.0, 230.0), (150.0, 230.0), (0.0, 250.0), (-200.0, 150.0), (200.0, 150.0))
+"""Where Stack 'em high builds its stacks (mm), large on the first clear one, small on the next."""
 SKY_RETRIES = 3
 """Placements To the sky may fail (and be retried) before it gives up."""
 LINE_FINGERS = math.pi / 2
@@ -126,21 +128,23 @@ def _clear_line(planner: Planner, rows, x0: float, pitch: float, size: str) -> l
 
 
 def line_em_up(station, level: int) -> Routine:
-    """Rainbow lines: large near y = 285, small near y = 190, each on a row clear of distractors (W24 Event 3)."""
+    """Rainbow lines: large near y = 320, small near y = 220, each on a row clear of distractors (W24 Event 3)."""
     planner, start = yield from _begin(station)
-    keep = [(0.0, 285.0, 170.0), (0.0, 190.0, 160.0)]
+    keep = [(0.0, 320.0, 170.0), (0.0, 210.0, 160.0)]
     spare = buffer_spots(keep_out=keep)
     yield from unstack(planner, spare)
-    slots = _clear_line(planner, (285.0, 300.0, 270.0), -120.0, 48.0, "large")
+    slots = _clear_line(planner, (320.0, 340.0, 300.0), -120.0, 48.0, "large")
     if level > 1:
-        slots += _clear_line(planner, (190.0, 175.0, 205.0), -105.0, 42.0, "small")
+        slots += _clear_line(planner, (220.0, 200.0, 240.0, 180.0), -105.0, 42.0, "small")
     return (yield from arrange(planner, slots, spare, start + EVENTS["line_em_up"].time_limit_s, LINE_FINGERS))
 
 
 def stack_em_high(station, level: int) -> Routine:
-    """Rainbow stacks, red at the bottom: large at (−150, 230), small at (150, 230) (W24 Event 4)."""
+    """Rainbow stacks, red at the bottom, on the first of STACK_SPOTS clear of distractors (W24 Event 4)."""
     planner, start = yield from _begin(station)
-    spots = {"large": (-150.0, 230.0), "small": (150.0, 230.0)}
+    clear = [(x, y) for x, y in STACK_SPOTS
+             if all(math.hypot(d.x - x, d.y - y) > 60.0 for d in planner.scene.distractors)] + list(STACK_SPOTS)
+    spots = {"large": clear[0], "small": next(p for p in clear if p != clear[0])}
     spare = buffer_spots(keep_out=[(x, y, 60.0) for x, y in spots.values()])
     yield from unstack(planner, spare)
     sizes = ("large",) if level == 1 else ("large", "small") if level == 2 else ("small",)
