@@ -69,11 +69,10 @@ def _add_launcher_command(sub) -> None:
 
 
 def _run_doctor(args: argparse.Namespace) -> int:
-    from armlab.hardware.doctor import Check, render, run_arm_checks
+    from armlab.hardware.doctor import render, run_arm_checks
     from armlab.hardware.realsense import run_camera_checks
 
-    checks = run_arm_checks(args.port)
-    checks += [Check(c.name, "ok" if c.ok else "problem", c.detail, c.fix) for c in run_camera_checks()]
+    checks = run_arm_checks(args.port) + run_camera_checks()
     print(render(checks))
     return 0 if all(c.ok for c in checks) else 1
 

@@ -7,6 +7,7 @@ otherwise the simulated workcell, saying which and why in the status line and th
 from __future__ import annotations
 
 import logging
+import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -97,6 +98,16 @@ def _report_unexpected(kind, error, traceback) -> None:
               exc_info=(kind, error, traceback))
 
 
+def display_problem(environ, platform: str) -> str:
+    """Why the window cannot open here (no desktop session on Linux), or '' when it can."""
+    if platform.startswith("linux") and not environ.get("QT_QPA_PLATFORM") and not (
+        environ.get("DISPLAY") or environ.get("WAYLAND_DISPLAY")
+    ):
+        return ("no display to open the station window on: start it from a desktop session (or over ssh -X); "
+                "the command-line tools (armlab --help) work without one")
+    return ""
+
+
 def run(args) -> int:
     """Open the station window for parsed command-line ``args``; returns the exit status."""
     from PyQt6.QtGui import QIcon
@@ -106,6 +117,9 @@ def run(args) -> int:
     from armlab.gui.main_window import MainWindow
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    problem = display_problem(os.environ, sys.platform)
+    if problem:
+        raise ArmLabError(problem)
     sys.excepthook = _report_unexpected
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setApplicationName(APP_NAME)

@@ -8,11 +8,11 @@ servo chain's pty is checked as given.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 
 from serial.tools import list_ports
 
 from armlab.hardware.arm import ALL_IDS, SERVO_NAMES
+from armlab.hardware.checks import Check
 from armlab.hardware.dynamixel import DynamixelBus, ServoError, hardware_error_names, usb_latency_ms
 
 U2D2_VID, U2D2_PID = 0x0403, 0x6014
@@ -22,20 +22,6 @@ MIN_FIRMWARE = 42
 """Time-based profiles (Drive Mode bit 2) need firmware V42 or later."""
 TEMPERATURE_MARGIN_C = 10
 UDEV_HINT = "install the udev rule (instructions at the top of resources/99-armlab-u2d2.rules)"
-
-
-@dataclass(frozen=True)
-class Check:
-    """One finding: ``status`` is 'ok', 'warning' or 'problem'; ``fix`` says what to do about it."""
-
-    name: str
-    status: str
-    detail: str
-    fix: str = ""
-
-    @property
-    def ok(self) -> bool:
-        return self.status != "problem"
 
 
 def render(checks: list[Check]) -> str:

@@ -25,6 +25,7 @@ import numpy as np
 from armlab.clock import Clock, WallClock
 from armlab.errors import BadFileError, HardwareError
 from armlab.hardware.camera import Camera, Frame
+from armlab.hardware.checks import Check, status_of
 
 log = logging.getLogger(__name__)
 
@@ -152,34 +153,24 @@ def _device_info(device, rs) -> DeviceInfo:
     )
 
 
-@dataclass(frozen=True)
-class Check:
-    """One doctor check: what was checked, whether it passed, what was found and how to fix a failure."""
-
-    name: str
-    ok: bool
-    detail: str
-    fix: str = ""
-
-
 def run_camera_checks() -> list[Check]:
     """Checks for ``armlab doctor``: pyrealsense2 loads, a camera is connected, each camera is on USB 3."""
     try:
         rs = import_pyrealsense2()
     except HardwareError as e:
         fix = "sudo apt-get install libusb-1.0-0" if "libusb" in str(e) else "pip install pyrealsense2"
-        return [Check("pyrealsense2", False, str(e), fix)]
-    checks = [Check("pyrealsense2", True, f"pyrealsense2 {rs.__version__} loaded")]
+        return [Check("pyrealsense2", "problem", str(e), fix)]
+    checks = [Check("pyrealsense2", "ok", f"pyrealsense2 {rs.__version__} loaded")]
     devices = list_devices()
     if not devices:
         fix = f"plug the camera into a USB 3 port with its own cable; {L515_NOTE}"
-        return [*checks, Check("RealSense camera", False, NO_CAMERA_MESSAGE, fix)]
+        return [*checks, Check("RealSense camera", "problem", NO_CAMERA_MESSAGE, fix)]
     for d in devices:
         found = f"{d.name} (serial {d.serial}, firmware {d.firmware})"
-        checks.append(Check("RealSense camera", True, f"found {found}"))
+        checks.append(Check("RealSense camera", "ok", f"found {found}"))
         usb = f"{d.name} {d.serial} is on USB {d.usb_type or 'of unknown type'}"
         fix = "" if d.usb_ok else "plug it into a USB 3 port (blue or SS-marked) with a USB 3 cable"
-        checks.append(Check("RealSense USB 3", d.usb_ok, usb, fix))
+        checks.append(Check("RealSense USB 3", status_of(d.usb_ok), usb, fix))
     return checks
 
 

@@ -96,3 +96,12 @@ def test_doctor_names_a_missing_port_and_fails(tmp_path, capsys):
     assert main(["doctor", "--port", str(tmp_path / "ttyNONE")]) == 1
     out = capsys.readouterr().out
     assert "ttyNONE does not exist" in out and "pyrealsense2" in out
+
+
+def test_no_display_is_a_clear_message():
+    from armlab.gui.startup import display_problem
+
+    assert "no display" in display_problem({}, "linux")
+    assert display_problem({"DISPLAY": ":0"}, "linux") == ""
+    assert display_problem({"QT_QPA_PLATFORM": "offscreen"}, "linux") == ""
+    assert display_problem({}, "win32") == ""
