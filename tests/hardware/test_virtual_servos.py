@@ -30,11 +30,13 @@ from dynamixel_sdk import (
 from armlab.clock import ScaledClock
 from armlab.errors import ArmLabError
 from armlab.hardware.control_table import ALERT_BIT, XL430_W250, XM430_W350, to_signed
+from armlab.hardware.dynamixel import SDK_LATENCY_MS
 from armlab.hardware.sim import profile
 from armlab.hardware.sim.protocol2 import PacketParser, build_packet, build_status, crc16, stuff, unstuff
 from armlab.hardware.sim.servos import SHADOW_MECHANICAL_OFFSET, rx200_chain
 
 SPEED = 20.0
+PATIENT_LATENCY_MS = 100.0
 ACCESS, DATA_RANGE, DATA_LENGTH, DATA_LIMIT = 0x07, 0x04, 0x05, 0x06
 
 # e-manual Protocol 2.0 examples (rx200.md §3.1): packet without CRC, CRC low/high.
@@ -151,6 +153,18 @@ def test_sdk_sends_exactly_the_emanual_bytes(name):
 # ----- the chain through the SDK ----------------------------------------------------------------------------
 
 
+class PatientPortHandler(PortHandler):
+    """The SDK port with reply timeouts sized for a 100 ms adapter latency instead of 16 ms.
+
+    These tests call the SDK directly, without the driver's retries, and the virtual chain's thread can be kept
+    waiting for tens of milliseconds on a busy machine; a late reply must not read as a lost one.
+    """
+
+    def setPacketTimeout(self, packet_length):  # noqa: N802 (SDK name)
+        super().setPacketTimeout(packet_length)
+        self.packet_timeout += 2.0 * (PATIENT_LATENCY_MS - SDK_LATENCY_MS)
+
+
 @pytest.fixture
 def clock():
     return ScaledClock(SPEED)
@@ -164,7 +178,7 @@ def chain(clock):
 
 @pytest.fixture
 def bus(chain):
-    port = PortHandler(chain.port_name)
+    port = PatientPortHandler(chain.port_name)
     assert port.openPort()
     yield port, PacketHandler(2.0)
     if port.is_open:
@@ -232,7 +246,7 @@ def test_ping_returns_each_model_number_and_broadcast_ping_lists_all(bus):
 
 def test_model_override_and_factory_sleep_pose(clock):
     with rx200_chain(clock, models={5: XM430_W350}) as chain:
-        port = PortHandler(chain.port_name)
+        port = PatientPortHandler(chain.port_name)
         assert port.openPort()
         bus = (port, PacketHandler(2.0))
         assert ok(bus[1].ping(port, 5)) == XM430_W350
@@ -587,7 +601,7 @@ def test_unplug_breaks_the_port_and_replug_restores_it_at_the_same_path(chain, b
         PortHandler(path).openPort()
     chain.replug()
     assert chain.port_name == path
-    fresh = PortHandler(path)
+    fresh = PatientPortHandler(path)
     assert fresh.openPort()
     try:
         assert read((fresh, ph), 1, 65, 1) == 1  # servo state survived
@@ -598,7 +612,7 @@ def test_unplug_breaks_the_port_and_replug_restores_it_at_the_same_path(chain, b
 def test_temperature_rises_slowly_while_the_gripper_squeezes():
     clock = ScaledClock(5000.0)
     with rx200_chain(clock) as chain:
-        port = PortHandler(chain.port_name)
+        port = PatientPortHandler(chain.port_name)
         assert port.openPort()
         bus = (port, PacketHandler(2.0))
         gripper = chain.servo(7)
