@@ -7,9 +7,9 @@ solved by IK before the arm moves, so an unreachable target moves nothing and sa
 tried first; near the edge of reach and on tall towers the gripper tilts, down to a horizontal side placement.
 
 After each placement the camera is asked where the block landed (a fresh frame, detection off the state
-machine's thread). The difference between where the arm was sent and where the block ended up is learned per
-region of the board (``Correction``) and taken off later targets nearby: the arm's joint offsets and sag are
-systematic, so a few placements remove most of them.
+machine's thread). From where the tip was sent to grasp and to release and where the block landed, the arm's
+systematic tip error over the board is fitted (``Correction``, armlab/correction.py) and taken off every
+later target: the arm's joint offsets and sag are systematic, so a few placements remove most of them.
 
 ``transfer`` adds recovery: a missed grasp or a dropped block is retried after looking again; a target taken by
 another block gets that block moved to a free spot first.
@@ -18,10 +18,11 @@ another block gets that block moved to a free spot first.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
+from armlab.correction import Correction, Sample, pad_axis
 from armlab.errors import UnreachableError
 from armlab.kinematics.fk import fk_pox
 from armlab.kinematics.grasp import CUBE_PERIOD, GraspPlan, face_aligned_roll, plan_grasp
@@ -67,6 +68,25 @@ PLACE_TOLERANCE_MM = 30.0
 """How far from its target a placed block may be found and still count as placed (mm)."""
 RELOCATE_MM = 80.0
 """How far from where it was last seen (or from its target) a block is looked for again after a failure (mm)."""
+STAGING_MM = 8.0
+"""How far from its target, away from the nearest neighbour, a precise placement first sets its block (mm)."""
+STAGE_ABOVE_MM = 6.0
+"""Spread of the expected arm error (mm, at pick and target together) above which a precise placement is
+staged."""
+NUDGES = 2
+"""How many times a precise placement sets a block again to bring it within the precision asked."""
+PASS_BY_MM = 55.0
+"""The tip passes this far (mm, horizontally) from the centre of a block or object to miss it with open fingers."""
+PASS_OVER_MM = 10.0
+"""The tip (or the bottom of what it holds) passes this far (mm) above anything it goes over."""
+WAY_SAMPLES = 16
+"""Points along a move at which the tip is checked against what stands on the board."""
+HUB_RADIUS_MM = 110.0
+"""Distance from the waist axis (mm) at which the tip turns round: inside every block and tower."""
+LEARN_MIN_DOWN = math.cos(math.radians(30.0))
+"""Placements are learned from when the gripper axis was within 30° of straight down (its downward component)."""
+OBSTACLE_MARGIN_MM = 5.0
+"""A block closer to a target than the two half edges plus this (mm) is in the way."""
 FOOTPRINT_MM = {"large": 28.0, "small": 20.0}
 """Radius (mm) of a circle around a block that keeps other blocks and fingers off it."""
 
@@ -92,54 +112,29 @@ class Settings:
     min_pitch: float = 0.0
 
 
-@dataclass
-class Correction:
-    """The arm's systematic xy error by region, learned from where blocks land (mm).
-
-    Each sample is (where the arm was sent, landed − sent). The correction at a point is the mean of the
-    samples within ``radius``, weighted by closeness, and none where no sample is near (the error changes
-    sign from one side of the arm to the other); it is capped at ``cap``.
-    """
-
-    radius: float = 120.0
-    cap: float = 25.0
-    samples: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
-
-    def error_at(self, x: float, y: float) -> np.ndarray:
-        """Expected landed − sent (mm) at (x, y)."""
-        if not self.samples:
-            return np.zeros(2)
-        points = np.array([p for p, _ in self.samples])
-        errors = np.array([e for _, e in self.samples])
-        distance = np.hypot(points[:, 0] - x, points[:, 1] - y)
-        near = distance < self.radius
-        if not np.any(near):
-            return np.zeros(2)
-        weights = 1.0 / (distance[near] + 30.0)
-        error = (errors[near] * weights[:, None]).sum(axis=0) / weights.sum()
-        norm = float(np.linalg.norm(error))
-        return error * (self.cap / norm) if norm > self.cap else error
-
-    def command(self, x: float, y: float) -> tuple[float, float]:
-        """Where to send the arm (mm) so that what it carries lands at (x, y)."""
-        ex, ey = self.error_at(x, y)
-        return x - ex, y - ey
-
-    def learn(self, sent, landed) -> None:
-        """Record that a block sent to ``sent`` (x, y mm) landed at ``landed``; outliers (> 40 mm) are ignored."""
-        sent, error = np.asarray(sent[:2], float), np.asarray(landed[:2], float) - np.asarray(sent[:2], float)
-        if np.linalg.norm(error) <= 40.0:
-            self.samples.append((sent, error))
-
-
 @dataclass(frozen=True)
 class Held:
-    """The block in the gripper: colour, size, edge (mm), and the tip's height above its bottom face (mm)."""
+    """The block in the gripper: colour, size, edge (mm), the tip's height above its bottom face (mm), and how
+    it was grasped: where it was seen (x, y mm), where the tip was sent (x, y, z) and the pad axis then (for the
+    ``Correction``)."""
 
     color: str
     size: str
     edge: float
     hold_mm: float
+    seen: np.ndarray
+    grasp: np.ndarray
+    pad: np.ndarray
+
+
+@dataclass(frozen=True)
+class Release:
+    """A block set down: where the tip was sent (x, y, z mm), the pad axis then (None when the gripper was
+    tilted, which the ``Correction`` does not model), and the block it held."""
+
+    sent: np.ndarray
+    pad: np.ndarray | None
+    held: Held
 
 
 @dataclass(frozen=True)
@@ -157,6 +152,17 @@ def _look_pose() -> np.ndarray:
 
 LOOK = _look_pose()
 """Joint angles (rad) of the pose the arm takes while the camera looks."""
+
+
+def _reach_tilting(point, T_like, current) -> np.ndarray | None:
+    """Joint angles (rad) putting the tip at ``point`` (mm) with the pitch and roll of the pose ``T_like``, or
+    tilted up from it in steps toward horizontal; None when no pitch reaches."""
+    pitch, roll = approach_angles(T_like)
+    for tilt in np.arange(pitch, -1e-9, -3 * TILT_STEP):
+        solution = solve_ik(point, float(tilt), roll, current=current)
+        if solution.ok:
+            return solution.best
+    return None
 
 
 def straight_approach(x: float, y: float, z: float, yaw: float, current, face_period: float = CUBE_PERIOD,
@@ -202,6 +208,7 @@ class Planner:
         station = self.station
         if np.max(np.abs(current_joints(station) - LOOK)) > 0.05:
             yield from self._lift()
+            yield from self._withdraw()
             yield from move_to(station, LOOK, self.settings.travel_speed)
         after = station.clock.now()
 
@@ -270,16 +277,93 @@ class Planner:
                           min_pitch=self.settings.min_pitch)
 
     def _follow(self, path: Path) -> Routine:
-        """Go down a path: fast to its first poses, at the approach speed for the last ``slow``."""
+        """Go down a path: travel to its first pose (round what stands in the way), fast to the next ones, at
+        the approach speed for the last ``slow``."""
         n = len(path.poses)
         for i, q in enumerate(path.poses):
             speed = self.settings.approach_speed if i >= n - path.slow else self.settings.travel_speed
+            if i == 0:
+                yield from self._turn_toward(q)
             yield from move_to(self.station, q, speed)
+
+    def _turn_toward(self, q) -> Routine:
+        """Before travelling to ``q``: when the way there (a joint-space move) passes something standing taller
+        than the tip will be, go round it: draw in to ``HUB_RADIUS_MM`` from the waist axis at the present
+        height, turn the waist there, rise to the height of ``q`` and go out to it level. Raises
+        UnreachableError (before moving) when that way is blocked too."""
+        current = np.array(current_joints(self.station), dtype=float)
+        q = np.asarray(q, dtype=float)
+        if self._in_the_way(current, q) is None:
+            return
+        route = [current, *self._hub_route(current, q), q]
+        for a, b in zip(route, route[1:], strict=False):
+            thing = self._in_the_way(a, b)
+            if thing is not None:
+                end = fk_pox(q)[:3, 3]
+                raise UnreachableError(f"the way to ({end[0]:.0f}, {end[1]:.0f}, {end[2]:.0f}) mm is blocked by "
+                                       f"something {thing.z:.0f} mm tall at ({thing.x:.0f}, {thing.y:.0f}); "
+                                       "nothing moved")
+        for pose in route[1:-1]:
+            yield from move_to(self.station, pose, self.settings.travel_speed)
+
+    @staticmethod
+    def _hub_route(current, q) -> list[np.ndarray]:
+        """Joint poses from ``current`` round by the hub to just before ``q``: drawn in, turned, risen (each
+        left out when not reachable at any pitch)."""
+        route = []
+        T = fk_pox(current)
+        start = T[:3, 3]
+        r = math.hypot(start[0], start[1])
+        if r > HUB_RADIUS_MM + 10.0:
+            inward = _reach_tilting((start[0] * HUB_RADIUS_MM / r, start[1] * HUB_RADIUS_MM / r, start[2]), T, current)
+            if inward is not None:
+                route.append(inward)
+        turned = np.array(route[-1] if route else current, dtype=float)
+        turned[0] = q[0]
+        route.append(turned)
+        T_end = fk_pox(q)
+        end = T_end[:3, 3]
+        if end[2] > fk_pox(turned)[2, 3] + 10.0:
+            heading = math.atan2(end[1], end[0])
+            risen = _reach_tilting((HUB_RADIUS_MM * math.cos(heading), HUB_RADIUS_MM * math.sin(heading), end[2]),
+                                   T_end, turned)
+            if risen is not None:
+                route.append(risen)
+        return route
+
+    def _in_the_way(self, q_from, q_to):
+        """The first block or object seen that the tip (and what it holds) would hit on the joint-space move
+        from ``q_from`` to ``q_to`` (rad), or None; what the tip starts over (it is leaving it) does not count."""
+        hanging = self.held.hold_mm if self.held else 0.0
+
+        def hits(tip, thing) -> bool:
+            return (math.hypot(tip[0] - thing.x, tip[1] - thing.y) < PASS_BY_MM
+                    and tip[2] - hanging < thing.z + PASS_OVER_MM)
+
+        start = fk_pox(q_from)[:3, 3]
+        things = [t for t in [*self.scene.blocks, *self.scene.distractors] if not hits(start, t)]  # leaving those
+        for s in np.linspace(0.0, 1.0, WAY_SAMPLES)[1:]:
+            tip = fk_pox(q_from + s * (q_to - q_from))[:3, 3]
+            for thing in things:
+                if hits(tip, thing):
+                    return thing
+        return None
 
     def _retreat(self, path: Path) -> Routine:
         """Come back up a path (all but its last pose, in reverse)."""
         for i, q in enumerate(reversed(path.poses[:-1])):
             yield from move_to(self.station, q, self.settings.approach_speed if i == 0 else self.settings.travel_speed)
+
+    def _withdraw(self) -> Routine:
+        """From above something taller than the look pose, first come back over the mount at the same height,
+        so that the way down to the look pose cannot sweep through a tall tower."""
+        q = current_joints(self.station)
+        T = fk_pox(q)
+        if T[2, 3] <= LOOK_TIP[2] + 20.0:
+            return
+        back = solve_ik((LOOK_TIP[0], LOOK_TIP[1], T[2, 3]), math.pi / 2, current=q)
+        if back.ok:
+            yield from move_to(self.station, back.best, self.settings.travel_speed)
 
     def _lift(self) -> Routine:
         """Straight up from where the tip is to the travel height, if it is lower (and that is reachable)."""
@@ -295,15 +379,18 @@ class Planner:
 
     # --- pick and place ---------------------------------------------------------------------------------------------
 
-    def pick(self, block: Block, extra_depth: float = 0.0) -> Routine:
-        """Grasp ``block`` (a detection) and lift it; returns ``Held``. Raises GraspMissed when the fingers
-        close on nothing of its size (they open again and the arm goes back up first)."""
+    def pick(self, block: Block, extra_depth: float = 0.0, finger_yaw: float | None = None) -> Routine:
+        """Grasp ``block`` (a detection) and lift it; returns ``Held``. The fingers close across the block's
+        faces turning the wrist least, or along ``finger_yaw`` (rad) when given (to keep off neighbours).
+        Raises GraspMissed when the fingers close on nothing of its size (they open again and the arm goes back
+        up first)."""
         if self.held is not None:
             raise RoutineError(f"already holding a {self.held.color} block; place it first")
         edge = EDGE_MM[block.size]
-        x, y = self.correction.command(block.x, block.y)
         z = max(FLOOR_TIP_Z, block.z - GRASP_DEPTH_MM[block.size] - extra_depth)
-        path = self.path_to(x, y, z, math.radians(block.yaw_deg))
+        x, y = self.correction.command(block.x, block.y, z)
+        yaw, period = (finger_yaw, math.pi) if finger_yaw is not None else (math.radians(block.yaw_deg), CUBE_PERIOD)
+        path = self.path_to(x, y, z, yaw, period)
         if self.station.arm.gripper_status != "open":
             yield from set_gripper(self.station, "open")
         yield from self._follow(path)
@@ -316,20 +403,21 @@ class Planner:
             raise GraspMissed(f"missed the {block.color} {block.size} block at ({block.x:.0f}, {block.y:.0f}) mm: "
                               f"the fingers closed to {opening:.0f} mm, expected {edge:.0f} ± "
                               f"{GRASP_TOLERANCE_MM:.0f} mm")
-        self.held = Held(block.color, block.size, edge, z - (block.z - edge))
+        self.held = Held(block.color, block.size, edge, z - (block.z - edge), np.array([block.x, block.y]),
+                         np.array([x, y, z]), pad_axis(fk_pox(path.poses[-1])))
         yield from self._retreat(path)
         return self.held
 
     def place(self, x: float, y: float, support_z: float, finger_yaw: float | None = None) -> Routine:
         """Set the held block down centred on (x, y) mm onto a surface at ``support_z`` mm, release it and
-        retreat; returns where the arm was sent (x, y). ``finger_yaw`` (rad) fixes the finger axis (so the
+        retreat; returns the ``Release``. ``finger_yaw`` (rad) fixes the finger axis (so the
         fingers keep off neighbours); by default the wrist turns least. Raises BlockDropped if the block has
         left the gripper on the way."""
         held = self.held
         if held is None:
             raise RoutineError("nothing in the gripper to place")
-        sx, sy = self.correction.command(x, y)
         z = support_z + held.hold_mm + RELEASE_CLEARANCE_MM
+        sx, sy = self.correction.command(x, y, z)
         yaw, period = (finger_yaw, math.pi) if finger_yaw is not None else (math.atan2(sy, sx), CUBE_PERIOD)
         path = self.path_to(sx, sy, z, yaw, period)
         yield from self._follow(Path(path.poses[:-1], slow=0))
@@ -342,7 +430,8 @@ class Planner:
         yield from self._release(held)
         self.held = None
         yield from self._retreat(path)
-        return sx, sy
+        T = fk_pox(path.poses[-1])
+        return Release(np.array([sx, sy, z]), pad_axis(T) if -T[2, 0] > LEARN_MIN_DOWN else None, held)
 
     def _release(self, held: Held) -> Routine:
         """Open until the fingers read clear of the block (an opening that stalls is commanded again); if they
@@ -355,9 +444,10 @@ class Planner:
         self.station.machine.say(f"the gripper reads {arm.gripper_opening_mm or 0.0:.0f} mm after opening on the "
                                  f"{held.color} block ({arm.gripper_status}); checking with the camera")
 
-    def confirm(self, color: str, size: str, x: float, y: float, support_z: float, sent) -> Routine:
-        """Look, find the placed block near (x, y) on ``support_z``, learn the arm's error from it; returns the
-        Block. Raises BlockDropped when it is not there (fallen, toppled)."""
+    def confirm(self, x: float, y: float, support_z: float, release: Release) -> Routine:
+        """Look, find the block of ``release`` near (x, y) on ``support_z``, learn the arm's error from where it
+        landed; returns the Block. Raises BlockDropped when it is not there (fallen, toppled)."""
+        color, size = release.held.color, release.held.size
         yield from self.look()
         block = self.placed(color, size, x, y, support_z)
         if block is None:
@@ -365,7 +455,10 @@ class Planner:
             where = f"; nearest seen at ({seen.x:.0f}, {seen.y:.0f}, {seen.z:.0f}) mm" if seen else ""
             raise BlockDropped(f"the {color} {size} block is not at ({x:.0f}, {y:.0f}) mm on a {support_z:.0f} mm "
                                f"surface after placing it (it fell or toppled){where}")
-        self.correction.learn(sent, (block.x, block.y))
+        held = release.held
+        if release.pad is not None:
+            self.correction.learn(Sample(release.sent, np.array([block.x, block.y]), release.pad, held.seen,
+                                         held.grasp, held.pad))
         return block
 
     def placed(self, color: str, size: str, x: float, y: float, support_z: float) -> Block | None:
@@ -376,26 +469,67 @@ class Planner:
         return min(near, key=lambda b: math.hypot(b.x - x, b.y - y), default=None)
 
     def transfer(self, block: Block, x: float, y: float, support_z: float | None = None,
-                 finger_yaw: float | None = None, spare_spots=(), attempts: int = 3) -> Routine:
+                 finger_yaw: float | None = None, spare_spots=(), attempts: int = 3,
+                 precision_mm: float | None = None) -> Routine:
         """Move ``block`` onto (x, y) mm on a surface at ``support_z`` (default: what is there now), recovering
         from a missed grasp, a dropped block and a target taken by another block (moved to the first free spot
-        of ``spare_spots`` first); returns the placed Block as seen afterwards."""
+        of ``spare_spots`` first); returns the placed Block as seen afterwards.
+
+        With ``precision_mm``, while the arm's error is still uncertain (``STAGE_ABOVE_MM``), the block is first
+        set down ``STAGING_MM`` away from its nearest neighbour. Then, while it stands further than
+        ``precision_mm`` from the target, it is picked up where it landed and set down again (at most ``NUDGES``
+        times): a re-grasp next to the target carries the same arm error at pick and place, so only the learned
+        correction's remainder is left."""
         expected = self.surface_at(x, y) if support_z is None else support_z
         below = self.block_at(x, y)
         if below is not None and expected > 0 and abs(below.z - expected) < 12.0:
             x, y = below.x, below.y  # stack on the block as it stands, not on the nominal spot
         self.check_reachable(x, y, expected + EDGE_MM[block.size] - GRASP_DEPTH_MM[block.size] + RELEASE_CLEARANCE_MM)
+        if precision_mm is None:
+            return (yield from self._move(block, x, y, expected, finger_yaw, spare_spots, attempts))
+        spread = math.hypot(self.correction.uncertainty_mm(block.x, block.y, block.z),
+                            self.correction.uncertainty_mm(x, y, expected + EDGE_MM[block.size]))
+        sx, sy = self._staging(block, x, y, expected) if spread > STAGE_ABOVE_MM else (x, y)
+        placed = yield from self._move(block, sx, sy, expected, finger_yaw, spare_spots, attempts, nominal=(x, y))
+        for _ in range(NUDGES):
+            off = math.hypot(placed.x - x, placed.y - y)
+            if off <= precision_mm:
+                break
+            self.station.machine.say(f"the {placed.color} block stands {off:.0f} mm from ({x:.0f}, {y:.0f}): "
+                                     "setting it again")
+            placed = yield from self._move(placed, x, y, expected, finger_yaw, spare_spots, attempts, finger_yaw)
+        return placed
+
+    def _staging(self, block: Block, x: float, y: float, support_z: float) -> tuple[float, float]:
+        """(x, y) moved ``STAGING_MM`` away from the nearest block standing beside the target on the same
+        surface, so that a first placement off by the arm's error does not land on it."""
+        top = support_z + EDGE_MM[block.size]
+        beside = [b for b in self.scene.blocks if abs(b.z - top) < 12.0 and 1.0 < math.hypot(b.x - x, b.y - y)
+                  < EDGE_MM[block.size] + EDGE_MM[b.size] and math.hypot(b.x - block.x, b.y - block.y) > 1.0]
+        if not beside:
+            return x, y
+        near = min(beside, key=lambda b: math.hypot(b.x - x, b.y - y))
+        away = np.array([x - near.x, y - near.y])
+        away *= STAGING_MM / np.linalg.norm(away)
+        return x + float(away[0]), y + float(away[1])
+
+    def _move(self, block: Block, x: float, y: float, expected: float, finger_yaw: float | None, spare_spots,
+              attempts: int, pick_yaw: float | None = None, nominal=None) -> Routine:
+        """One pick and place of ``block`` onto (x, y) on a surface at ``expected`` mm, retried ``attempts``
+        times; ``pick_yaw`` fixes the finger axis of the grasp (rad). Blocks in the way at (x, y), or at the
+        ``nominal`` target a staged placement is near, are moved aside first. Returns the placed Block."""
+        spots = [(x, y)] if nominal is None else [(x, y), nominal]
         last: PlanningError | None = None
         for attempt in range(attempts):
             try:
-                if self.surface_at(x, y) > expected + 10.0:
-                    yield from self._clear(x, y, expected, spare_spots)
+                obstacle = next(filter(None, (self._obstacle(*p, expected, block) for p in spots)), None)
+                if obstacle is not None:
+                    yield from self._clear(obstacle, spare_spots)
                     continue
                 if self.held is None:
-                    yield from self.pick(block, RETRY_DEPTH_MM[attempt % len(RETRY_DEPTH_MM)])
-                held = self.held
-                sent = yield from self.place(x, y, expected, finger_yaw)
-                return (yield from self.confirm(held.color, held.size, x, y, expected, sent))
+                    yield from self.pick(block, RETRY_DEPTH_MM[attempt % len(RETRY_DEPTH_MM)], pick_yaw)
+                release = yield from self.place(x, y, expected, finger_yaw)
+                return (yield from self.confirm(x, y, expected, release))
             except PlanningError as error:
                 last = error
                 self.station.machine.say(f"{error}; looking again")
@@ -410,12 +544,22 @@ class Planner:
                 block = found
         raise RoutineError(f"gave up moving the {block.color} {block.size} block after {attempts} attempts: {last}")
 
-    def _clear(self, x: float, y: float, expected: float, spare_spots) -> Routine:
-        """Move the block sitting on the target (x, y) above ``expected`` mm to a free spot."""
-        occupant = self.block_at(x, y)
-        if occupant is None:
+    def _obstacle(self, x: float, y: float, expected: float, block: Block) -> Block | None:
+        """The seen block, other than ``block``, standing where ``block`` would stand at (x, y) above a surface
+        at ``expected`` mm (nearest first). Raises RoutineError when something that is not a block is there."""
+        near = [b for b in self.scene.blocks if b.z > expected + 10.0
+                and math.hypot(b.x - x, b.y - y) < (EDGE_MM[block.size] + EDGE_MM[b.size]) / 2.0 + OBSTACLE_MARGIN_MM
+                and math.hypot(b.x - block.x, b.y - block.y) > 2.0]
+        if near:
+            return min(near, key=lambda b: math.hypot(b.x - x, b.y - y))
+        if self.surface_at(x, y) > expected + 10.0 and self.block_at(x, y) is None:
             raise RoutineError(f"the target ({x:.0f}, {y:.0f}) mm is taken by something that is not a block")
-        self.station.machine.say(f"target ({x:.0f}, {y:.0f}) taken by a {occupant.color} block: moving it aside")
+        return None
+
+    def _clear(self, occupant: Block, spare_spots) -> Routine:
+        """Move ``occupant`` (in the way of a target) to a free spot and look again."""
+        self.station.machine.say(f"a {occupant.color} block at ({occupant.x:.0f}, {occupant.y:.0f}) is in the way: "
+                                 "moving it aside")
         spot = self.free_spot(occupant.size, spare_spots)
         yield from self.transfer(occupant, *spot, support_z=0.0, attempts=2)
         yield from self.look()

@@ -77,9 +77,11 @@ def recover(planner: Planner, spare) -> Routine:
     yield from planner.look()
 
 
-def arrange(planner: Planner, slots: list[Slot], spare, deadline: float, finger_yaw: float | None = None) -> Routine:
+def arrange(planner: Planner, slots: list[Slot], spare, deadline: float, finger_yaw: float | None = None,
+            precision_mm: float | None = None) -> Routine:
     """Fill ``slots`` in order from the blocks seen, until done or the clock passes ``deadline`` (s); returns
-    a status line saying how many slots are filled and why it stopped."""
+    a status line saying how many slots are filled and why it stopped. ``finger_yaw`` and ``precision_mm`` are
+    passed on to ``Planner.transfer``."""
     clock = planner.station.clock
     missing, failed = [], []
     for n, slot in enumerate(slots):
@@ -99,7 +101,8 @@ def arrange(planner: Planner, slots: list[Slot], spare, deadline: float, finger_
         block = min(candidates, key=lambda b: math.hypot(b.x - slot.x, b.y - slot.y) + b.z * -2.0)
         planner.station.machine.say(f"Moving the {block.color} {block.size} block to slot {n + 1}/{len(slots)}")
         try:
-            yield from planner.transfer(block, slot.x, slot.y, _support(planner, slot), finger_yaw, spare)
+            yield from planner.transfer(block, slot.x, slot.y, _support(planner, slot), finger_yaw, spare,
+                                        precision_mm=precision_mm)
         except ArmLabError as error:  # go on with the other slots; the reason is reported at the end
             failed.append((slot, str(error)))
             yield from recover(planner, spare)

@@ -34,10 +34,9 @@ def click_place(station, world_xy) -> Routine:
     planner = planner_for(station)
     if planner.held is None:
         return "Nothing to place: click-grab a block first"
-    color, size = planner.held.color, planner.held.size
     yield from planner.look()
     x, y = world_xy
     support = planner.surface_at(x, y)
-    sent = yield from planner.place(x, y, support)
-    block = yield from planner.confirm(color, size, x, y, support, sent)
-    return f"Placed the {color} {size} block at ({block.x:.0f}, {block.y:.0f}, {block.z:.0f}) mm"
+    release = yield from planner.place(x, y, support)
+    block = yield from planner.confirm(x, y, support, release)
+    return f"Placed the {block.color} {block.size} block at ({block.x:.0f}, {block.y:.0f}, {block.z:.0f}) mm"

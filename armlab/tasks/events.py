@@ -31,9 +31,12 @@ FEED_SPOTS = ((-150.0, 150.0), (150.0, 150.0), (-200.0, 250.0), (200.0, 250.0))
 STACK_SPOTS = ((-150.0, 230.0), (150.0, 230.0), (0.0, 250.0), (-200.0, 150.0), (200.0, 150.0))
 """Where Stack 'em high builds its stacks (mm), large on the first clear one, small on the next."""
 SKY_RETRIES = 3
-"""Placements To the sky may fail (and be retried) before it gives up."""
+"""Placements To the sky may fail (and be retried) before it gives up; blocks the tower cuts off are skipped
+without counting."""
 LINE_FINGERS = math.pi / 2
 """Finger axis (rad) while placing into a line along x: across the line, clear of the neighbours."""
+LINE_PRECISION_MM = 4.0
+"""How close to its slot a block in a line is set (mm): the gap to its neighbours is 10 mm."""
 
 
 @dataclass(frozen=True)
@@ -136,7 +139,8 @@ def line_em_up(station, level: int) -> Routine:
     slots = _clear_line(planner, (320.0, 340.0, 300.0), -120.0, 48.0, "large")
     if level > 1:
         slots += _clear_line(planner, (220.0, 200.0, 240.0, 180.0), -105.0, 42.0, "small")
-    return (yield from arrange(planner, slots, spare, start + EVENTS["line_em_up"].time_limit_s, LINE_FINGERS))
+    return (yield from arrange(planner, slots, spare, start + EVENTS["line_em_up"].time_limit_s, LINE_FINGERS,
+                               LINE_PRECISION_MM))
 
 
 def stack_em_high(station, level: int) -> Routine:
@@ -154,10 +158,17 @@ def stack_em_high(station, level: int) -> Routine:
     return (yield from arrange(planner, slots, spare, start + EVENTS["stack_em_high"].time_limit_s))
 
 
-def _feed(station, planner: Planner, tower) -> None:
-    """Simulation only: like a team member, set a large block down on a free feed spot when none is left."""
-    loose = [b for b in planner.scene.blocks if math.hypot(b.x - tower[0], b.y - tower[1]) > 40]
-    if loose or station.workcell is None:
+def _usable(planner: Planner, tower, blocked) -> list:
+    """Large blocks seen off the tower and not at one of the ``blocked`` spots (x, y mm) the tower cuts off."""
+    return [b for b in planner.scene.blocks if b.size == "large"
+            and math.hypot(b.x - tower[0], b.y - tower[1]) > 40
+            and all(math.hypot(b.x - x, b.y - y) > 20 for x, y in blocked)]
+
+
+def _feed(station, planner: Planner, tower, blocked) -> None:
+    """Simulation only: like a team member, set a large block down on a free feed spot when no usable one is
+    left."""
+    if _usable(planner, tower, blocked) or station.workcell is None:
         return
     world = station.workcell.world
     spot = planner.free_spot("large", FEED_SPOTS)
@@ -183,17 +194,16 @@ def to_the_sky(station, level: int) -> Routine:
     spare = buffer_spots(keep_out=[(*tower, TOWER_CLEARANCE_MM)])
     limit = tower_limit(*tower)
     deadline = start + EVENTS["to_the_sky"].time_limit_s
-    height = 0
-    for _ in range(limit + SKY_RETRIES):
+    height, blocked, failures = 0, [], 0
+    while failures <= SKY_RETRIES:
         if station.clock.now() > deadline:
             return f"time is up with a tower of {height}"
-        _feed(station, planner, tower)
+        _feed(station, planner, tower, blocked)
         yield from planner.look()
         height = round(planner.surface_at(*tower, radius=20.0) / EDGE_MM["large"])
         if height >= limit:
             return f"tower of {height} blocks, the arm's limit"
-        loose = [b for b in planner.scene.blocks if b.size == "large"
-                 and math.hypot(b.x - tower[0], b.y - tower[1]) > 40]
+        loose = _usable(planner, tower, blocked)
         if not loose:
             return f"tower of {height}: no more blocks"
         block = max(loose, key=lambda b: math.hypot(b.x - tower[0], b.y - tower[1]))
@@ -202,8 +212,12 @@ def to_the_sky(station, level: int) -> Routine:
             yield from planner.transfer(block, *tower, height * EDGE_MM["large"], spare_spots=spare)
         except ArmLabError as error:
             station.machine.say(f"To the sky: {error}; going on")
+            if isinstance(error, UnreachableError) and planner.held is None:
+                blocked.append((block.x, block.y))  # the tower stands in its way: use the others
+            else:
+                failures += 1
             yield from recover(planner, spare)
-    return f"tower of {height} blocks after {limit + SKY_RETRIES} tries"
+    return f"tower of {height} blocks; {failures} placements went wrong"
 
 
 EVENTS = {

@@ -20,7 +20,7 @@ import shutil
 import tempfile
 import threading
 import tty
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
 from armlab.clock import Clock
 from armlab.errors import HardwareError
@@ -60,6 +60,9 @@ class VirtualServoChain:
         self._fault_lock = threading.Lock()
         self._drop = self._corrupt = 0.0
         self._rng = random.Random(0)
+        self.before_answer: Callable[[], None] | None = None
+        """Called on the I/O thread before each batch of packets is handled (the workcell steps its world there,
+        so every reply reflects the world at that moment)."""
 
     # ----- lifecycle ----------------------------------------------------------------------------------------
 
@@ -151,7 +154,13 @@ class VirtualServoChain:
             except OSError:
                 return
             replies = []
-            for packet in parser.feed(data):
+            packets = parser.feed(data)
+            if packets and self.before_answer is not None:
+                try:
+                    self.before_answer()
+                except Exception:  # a bug there must not kill the bus
+                    log.exception("virtual servo chain: the before-answer hook failed")
+            for packet in packets:
                 try:
                     replies.extend(self._dispatch(packet))
                 except Exception:  # a bug here must not kill the bus

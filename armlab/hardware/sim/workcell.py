@@ -2,7 +2,9 @@
 
 The physics thread wakes every ``PHYSICS_PERIOD_S`` of virtual time, reads the servos' present angles (rad)
 and steps the world, so a grasp, a carried block or a collision follows whatever the driver commands over the
-pty. The world tells the gripper servo where a block stops its fingers.
+pty. The world is also stepped before the chain answers each packet, so what the driver reads never runs
+ahead of the world (on a busy machine the physics thread can fall behind a fast clock). The world tells the
+gripper servo where a block stops its fingers.
 
 The angles are what each servo's Present Position reads, so until the driver has written the Interbotix Drive
 Modes (reverse on elbow and wrist_angle) those two read, and the world sees them, negated.
@@ -57,6 +59,7 @@ class Workcell:
             imperfections=imperfections if imperfections is not None else ArmImperfections.realistic(seed),
             gripper_servo=self._gripper,
         )
+        self.chain.before_answer = self.step
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
