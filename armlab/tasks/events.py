@@ -30,6 +30,9 @@ FEED_SPOTS = ((-150.0, 150.0), (150.0, 150.0), (-200.0, 250.0), (200.0, 250.0))
 """Where, in simulation, a team member sets down the next block for To the sky (mm)."""
 STACK_SPOTS = ((-150.0, 230.0), (150.0, 230.0), (0.0, 250.0), (-200.0, 150.0), (200.0, 150.0))
 """Where Stack 'em high builds its stacks (mm), large on the first clear one, small on the next."""
+SKY_SAFE_HEIGHT = 8
+"""From this many blocks up, To the sky stops at the first placement that goes wrong rather than risk the tower
+(the final tower is what scores)."""
 SKY_RETRIES = 3
 """Placements To the sky may fail (and be retried) before it gives up; blocks the tower cuts off are skipped
 without counting."""
@@ -200,6 +203,9 @@ def to_the_sky(station, level: int) -> Routine:
             return f"time is up with a tower of {height}"
         _feed(station, planner, tower, blocked)
         yield from planner.look()
+        top = planner.block_at(*tower, radius=30.0)
+        if top is not None and height:
+            tower = (top.x, top.y)  # follow the tower where it stands
         height = round(planner.surface_at(*tower, radius=20.0) / EDGE_MM["large"])
         if height >= limit:
             return f"tower of {height} blocks, the arm's limit"
@@ -217,6 +223,8 @@ def to_the_sky(station, level: int) -> Routine:
             else:
                 failures += 1
             yield from recover(planner, spare)
+            if failures and height >= SKY_SAFE_HEIGHT:
+                return f"tower of {height} blocks: stopped after a placement went wrong, before risking it"
     return f"tower of {height} blocks; {failures} placements went wrong"
 
 
