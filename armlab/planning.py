@@ -11,6 +11,9 @@ machine's thread). From where the tip was sent to grasp and to release and where
 systematic tip error over the board is fitted (``Correction``, armlab/correction.py) and taken off every
 later target: the arm's joint offsets and sag are systematic, so a few placements remove most of them.
 
+Travel moves are checked against everything seen and go round a tall stack when it is in the way
+(armlab/routes.py).
+
 ``transfer`` adds recovery: a missed grasp or a dropped block is retried after looking again; a target taken by
 another block gets that block moved to a free spot first.
 """
@@ -19,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -29,6 +33,7 @@ from armlab.kinematics.grasp import CUBE_PERIOD, GraspPlan, face_aligned_roll, p
 from armlab.kinematics.ik import solve_ik
 from armlab.kinematics.pose import approach_angles
 from armlab.motion import current_joints, move_to, set_gripper
+from armlab.routes import hub_route, obstruction
 from armlab.routines import Routine, RoutineError, Until
 from armlab.vision.blocks import Block, Detections, detect_blocks
 
@@ -75,14 +80,6 @@ STAGE_ABOVE_MM = 6.0
 staged."""
 NUDGES = 2
 """How many times a precise placement sets a block again to bring it within the precision asked."""
-PASS_BY_MM = 55.0
-"""The tip passes this far (mm, horizontally) from the centre of a block or object to miss it with open fingers."""
-PASS_OVER_MM = 10.0
-"""The tip (or the bottom of what it holds) passes this far (mm) above anything it goes over."""
-WAY_SAMPLES = 16
-"""Points along a move at which the tip is checked against what stands on the board."""
-HUB_RADIUS_MM = 110.0
-"""Distance from the waist axis (mm) at which the tip turns round: inside every block and tower."""
 LEARN_MIN_DOWN = math.cos(math.radians(30.0))
 """Placements are learned from when the gripper axis was within 30° of straight down (its downward component)."""
 OBSTACLE_MARGIN_MM = 5.0
@@ -152,17 +149,6 @@ def _look_pose() -> np.ndarray:
 
 LOOK = _look_pose()
 """Joint angles (rad) of the pose the arm takes while the camera looks."""
-
-
-def _reach_tilting(point, T_like, current) -> np.ndarray | None:
-    """Joint angles (rad) putting the tip at ``point`` (mm) with the pitch and roll of the pose ``T_like``, or
-    tilted up from it in steps toward horizontal; None when no pitch reaches."""
-    pitch, roll = approach_angles(T_like)
-    for tilt in np.arange(pitch, -1e-9, -3 * TILT_STEP):
-        solution = solve_ik(point, float(tilt), roll, current=current)
-        if solution.ok:
-            return solution.best
-    return None
 
 
 def straight_approach(x: float, y: float, z: float, yaw: float, current, face_period: float = CUBE_PERIOD,
@@ -287,17 +273,17 @@ class Planner:
             yield from move_to(self.station, q, speed)
 
     def _turn_toward(self, q) -> Routine:
-        """Before travelling to ``q``: when the way there (a joint-space move) passes something standing taller
-        than the tip will be, go round it: draw in to ``HUB_RADIUS_MM`` from the waist axis at the present
-        height, turn the waist there, rise to the height of ``q`` and go out to it level. Raises
-        UnreachableError (before moving) when that way is blocked too."""
+        """Before travelling to ``q``: when the way there passes something standing taller than the tip will
+        be, go round by the waist axis (``routes.hub_route``). Raises UnreachableError (before moving) when that
+        way is blocked too."""
         current = np.array(current_joints(self.station), dtype=float)
-        q = np.asarray(q, dtype=float)
-        if self._in_the_way(current, q) is None:
+        things = [*self.scene.blocks, *self.scene.distractors]
+        hanging = self.held.hold_mm if self.held else 0.0
+        if obstruction(current, q, things, hanging) is None:
             return
-        route = [current, *self._hub_route(current, q), q]
-        for a, b in zip(route, route[1:], strict=False):
-            thing = self._in_the_way(a, b)
+        route = [current, *hub_route(current, q), np.asarray(q, dtype=float)]
+        for a, b in pairwise(route):
+            thing = obstruction(a, b, things, hanging)
             if thing is not None:
                 end = fk_pox(q)[:3, 3]
                 raise UnreachableError(f"the way to ({end[0]:.0f}, {end[1]:.0f}, {end[2]:.0f}) mm is blocked by "
@@ -305,49 +291,6 @@ class Planner:
                                        "nothing moved")
         for pose in route[1:-1]:
             yield from move_to(self.station, pose, self.settings.travel_speed)
-
-    @staticmethod
-    def _hub_route(current, q) -> list[np.ndarray]:
-        """Joint poses from ``current`` round by the hub to just before ``q``: drawn in, turned, risen (each
-        left out when not reachable at any pitch)."""
-        route = []
-        T = fk_pox(current)
-        start = T[:3, 3]
-        r = math.hypot(start[0], start[1])
-        if r > HUB_RADIUS_MM + 10.0:
-            inward = _reach_tilting((start[0] * HUB_RADIUS_MM / r, start[1] * HUB_RADIUS_MM / r, start[2]), T, current)
-            if inward is not None:
-                route.append(inward)
-        turned = np.array(route[-1] if route else current, dtype=float)
-        turned[0] = q[0]
-        route.append(turned)
-        T_end = fk_pox(q)
-        end = T_end[:3, 3]
-        if end[2] > fk_pox(turned)[2, 3] + 10.0:
-            heading = math.atan2(end[1], end[0])
-            risen = _reach_tilting((HUB_RADIUS_MM * math.cos(heading), HUB_RADIUS_MM * math.sin(heading), end[2]),
-                                   T_end, turned)
-            if risen is not None:
-                route.append(risen)
-        return route
-
-    def _in_the_way(self, q_from, q_to):
-        """The first block or object seen that the tip (and what it holds) would hit on the joint-space move
-        from ``q_from`` to ``q_to`` (rad), or None; what the tip starts over (it is leaving it) does not count."""
-        hanging = self.held.hold_mm if self.held else 0.0
-
-        def hits(tip, thing) -> bool:
-            return (math.hypot(tip[0] - thing.x, tip[1] - thing.y) < PASS_BY_MM
-                    and tip[2] - hanging < thing.z + PASS_OVER_MM)
-
-        start = fk_pox(q_from)[:3, 3]
-        things = [t for t in [*self.scene.blocks, *self.scene.distractors] if not hits(start, t)]  # leaving those
-        for s in np.linspace(0.0, 1.0, WAY_SAMPLES)[1:]:
-            tip = fk_pox(q_from + s * (q_to - q_from))[:3, 3]
-            for thing in things:
-                if hits(tip, thing):
-                    return thing
-        return None
 
     def _retreat(self, path: Path) -> Routine:
         """Come back up a path (all but its last pose, in reverse)."""

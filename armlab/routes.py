@@ -1,0 +1,85 @@
+"""Travel routes that keep the tip and what it carries clear of what stands on the board (world frame, mm, rad).
+
+The driver moves every joint on one time profile, so a move between two joint poses follows the straight line
+between them in joint space. ``obstruction`` samples that line and reports the first thing seen that the tip
+would hit; ``hub_route`` is the way round: draw in toward the waist axis at the present height, turn the waist
+there, rise to the height of the goal, then go out to it level.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from armlab.kinematics.fk import fk_pox
+from armlab.kinematics.ik import solve_ik
+from armlab.kinematics.pose import approach_angles
+
+PASS_BY_MM = 55.0
+"""The tip passes this far (mm, horizontally) from the centre of a block or object to miss it with open fingers."""
+PASS_OVER_MM = 10.0
+"""The tip (or the bottom of what it holds) passes this far (mm) above anything it goes over."""
+WAY_SAMPLES = 16
+"""Points along a move at which the tip is checked against what stands on the board."""
+HUB_RADIUS_MM = 110.0
+"""Distance from the waist axis (mm) at which the tip turns round: inside every block and tower."""
+TILT_STEP = math.radians(18.0)
+"""Pitch step (rad) by which a route pose tilts up when the pitch it keeps is out of reach."""
+
+
+def obstruction(q_from, q_to, things, hanging_mm: float = 0.0):
+    """The first of ``things`` (anything with x, y and top z, mm) that the tip, with ``hanging_mm`` of block
+    below it, would hit on the joint-space move from ``q_from`` to ``q_to`` (rad); None when the way is clear.
+    What the tip starts over does not count: it is moving away from it."""
+
+    def hits(tip, thing) -> bool:
+        return (math.hypot(tip[0] - thing.x, tip[1] - thing.y) < PASS_BY_MM
+                and tip[2] - hanging_mm < thing.z + PASS_OVER_MM)
+
+    q_from, q_to = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
+    start = fk_pox(q_from)[:3, 3]
+    ahead = [t for t in things if not hits(start, t)]
+    for s in np.linspace(0.0, 1.0, WAY_SAMPLES)[1:]:
+        tip = fk_pox(q_from + s * (q_to - q_from))[:3, 3]
+        for thing in ahead:
+            if hits(tip, thing):
+                return thing
+    return None
+
+
+def hub_route(current, goal) -> list[np.ndarray]:
+    """Joint poses (rad) from ``current`` round by the hub to just before ``goal``: drawn in, turned, risen
+    (each left out when no pitch reaches it)."""
+    current = np.asarray(current, dtype=float)
+    route = []
+    T = fk_pox(current)
+    start = T[:3, 3]
+    r = math.hypot(start[0], start[1])
+    if r > HUB_RADIUS_MM + 10.0:
+        inward = reach_tilting((start[0] * HUB_RADIUS_MM / r, start[1] * HUB_RADIUS_MM / r, start[2]), T, current)
+        if inward is not None:
+            route.append(inward)
+    turned = np.array(route[-1] if route else current, dtype=float)
+    turned[0] = goal[0]
+    route.append(turned)
+    T_goal = fk_pox(goal)
+    end = T_goal[:3, 3]
+    if end[2] > fk_pox(turned)[2, 3] + 10.0:
+        heading = math.atan2(end[1], end[0])
+        risen = reach_tilting((HUB_RADIUS_MM * math.cos(heading), HUB_RADIUS_MM * math.sin(heading), end[2]),
+                              T_goal, turned)
+        if risen is not None:
+            route.append(risen)
+    return route
+
+
+def reach_tilting(point, T_like, current) -> np.ndarray | None:
+    """Joint angles (rad) putting the tip at ``point`` (mm) with the pitch and roll of the pose ``T_like``, or
+    tilted up from it in steps toward horizontal; None when no pitch reaches."""
+    pitch, roll = approach_angles(T_like)
+    for tilt in np.arange(pitch, -1e-9, -TILT_STEP):
+        solution = solve_ik(point, float(tilt), roll, current=current)
+        if solution.ok:
+            return solution.best
+    return None

@@ -1,0 +1,52 @@
+"""Travel routes against the RX200's real kinematics: a tall tower between two poses is detected on the
+joint-space move, and the way round by the waist axis clears it."""
+
+import math
+from itertools import pairwise
+from typing import NamedTuple
+
+import numpy as np
+import pytest
+
+from armlab.kinematics.fk import fk_pox
+from armlab.kinematics.ik import solve_ik
+from armlab.routes import HUB_RADIUS_MM, hub_route, obstruction
+
+
+class Thing(NamedTuple):
+    """Something standing on the board: centre (x, y) and top z, mm."""
+
+    x: float
+    y: float
+    z: float
+
+
+def above(x: float, y: float, z: float) -> np.ndarray:
+    return solve_ik((x, y, z), math.pi / 2).best
+
+
+def test_a_tall_tower_between_two_poses_is_in_the_way_and_a_low_block_is_not():
+    start, goal = above(-150.0, 150.0, 150.0), above(150.0, 150.0, 150.0)
+    tower = Thing(0.0, 212.0, 300.0)
+    assert obstruction(start, goal, [tower]) == tower
+    assert obstruction(start, goal, [Thing(0.0, 212.0, 38.0)]) is None
+    assert obstruction(start, goal, [tower._replace(x=0.0, y=320.0)]) is None  # well beside the arc
+
+
+def test_what_is_carried_counts_and_what_the_tip_starts_over_does_not():
+    start, goal = above(-150.0, 150.0, 150.0), above(150.0, 150.0, 150.0)
+    low = Thing(0.0, 212.0, 120.0)
+    assert obstruction(start, goal, [low]) is None
+    assert obstruction(start, goal, [low], hanging_mm=30.0) == low
+    assert obstruction(start, goal, [Thing(-150.0, 150.0, 140.0)]) is None  # the pick it rises from
+
+
+def test_the_way_round_by_the_waist_axis_clears_the_tower():
+    start, goal = above(-150.0, 150.0, 150.0), above(150.0, 150.0, 150.0)
+    tower = Thing(0.0, 212.0, 300.0)
+    route = [start, *hub_route(start, goal), goal]
+    assert len(route) >= 4
+    drawn_in = fk_pox(route[1])[:3, 3]
+    assert math.hypot(drawn_in[0], drawn_in[1]) == pytest.approx(HUB_RADIUS_MM, abs=1.0)
+    assert all(obstruction(a, b, [tower]) is None for a, b in pairwise(route))
+
