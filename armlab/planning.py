@@ -33,7 +33,7 @@ from armlab.kinematics.grasp import CUBE_PERIOD, GraspPlan, face_aligned_roll, p
 from armlab.kinematics.ik import solve_ik
 from armlab.kinematics.pose import approach_angles
 from armlab.motion import current_joints, move_to, set_gripper
-from armlab.routes import hub_route, obstruction
+from armlab.routes import hub_route, obstruction, rise_first
 from armlab.routines import Routine, RoutineError, Until
 from armlab.vision.blocks import Block, Detections, detect_blocks
 
@@ -274,23 +274,24 @@ class Planner:
 
     def _turn_toward(self, q) -> Routine:
         """Before travelling to ``q``: when the way there passes something standing taller than the tip will
-        be, go round by the waist axis (``routes.hub_route``). Raises UnreachableError (before moving) when that
-        way is blocked too."""
+        be, rise first, or else go round by the waist axis (``routes``). Raises UnreachableError (before moving)
+        when both ways are blocked too."""
         current = np.array(current_joints(self.station), dtype=float)
         things = [*self.scene.blocks, *self.scene.distractors]
         hanging = self.held.hold_mm if self.held else 0.0
-        if obstruction(current, q, things, hanging) is None:
+        thing = obstruction(current, q, things, hanging)
+        if thing is None:
             return
-        route = [current, *hub_route(current, q), np.asarray(q, dtype=float)]
-        for a, b in pairwise(route):
-            thing = obstruction(a, b, things, hanging)
-            if thing is not None:
-                end = fk_pox(q)[:3, 3]
-                raise UnreachableError(f"the way to ({end[0]:.0f}, {end[1]:.0f}, {end[2]:.0f}) mm is blocked by "
-                                       f"something {thing.z:.0f} mm tall at ({thing.x:.0f}, {thing.y:.0f}); "
-                                       "nothing moved")
-        for pose in route[1:-1]:
-            yield from move_to(self.station, pose, self.settings.travel_speed)
+        goal = np.asarray(q, dtype=float)
+        for way in (rise_first, hub_route):
+            route = [current, *way(current, goal), goal]
+            if all(obstruction(a, b, things, hanging) is None for a, b in pairwise(route)):
+                for pose in route[1:-1]:
+                    yield from move_to(self.station, pose, self.settings.travel_speed)
+                return
+        end = fk_pox(goal)[:3, 3]
+        raise UnreachableError(f"the way to ({end[0]:.0f}, {end[1]:.0f}, {end[2]:.0f}) mm is blocked by something "
+                               f"{thing.z:.0f} mm tall at ({thing.x:.0f}, {thing.y:.0f}); nothing moved")
 
     def _retreat(self, path: Path) -> Routine:
         """Come back up a path (all but its last pose, in reverse)."""

@@ -2,8 +2,9 @@
 
 The driver moves every joint on one time profile, so a move between two joint poses follows the straight line
 between them in joint space. ``obstruction`` samples that line and reports the first thing seen that the tip
-would hit; ``hub_route`` is the way round: draw in toward the waist axis at the present height, turn the waist
-there, rise to the height of the goal, then go out to it level.
+would hit. The ways round: ``rise_first`` goes straight up to the goal's height and then across; ``hub_route``
+draws in toward the waist axis at the present height, turns the waist there, rises to the height of the goal,
+then goes out to it level.
 """
 
 from __future__ import annotations
@@ -46,6 +47,17 @@ def obstruction(q_from, q_to, things, hanging_mm: float = 0.0):
             if hits(tip, thing):
                 return thing
     return None
+
+
+def rise_first(current, goal) -> list[np.ndarray]:
+    """Joint poses (rad) from ``current`` to just before ``goal``: straight up to the goal's height first (left
+    out when not reachable or not higher)."""
+    T = fk_pox(np.asarray(current, dtype=float))
+    height = fk_pox(goal)[2, 3]
+    if height <= T[2, 3] + 10.0:
+        return []
+    risen = reach_tilting((T[0, 3], T[1, 3], height), T, current)
+    return [] if risen is None else [risen]
 
 
 def hub_route(current, goal) -> list[np.ndarray]:

@@ -10,7 +10,7 @@ import pytest
 
 from armlab.kinematics.fk import fk_pox
 from armlab.kinematics.ik import solve_ik
-from armlab.routes import HUB_RADIUS_MM, hub_route, obstruction
+from armlab.routes import HUB_RADIUS_MM, hub_route, obstruction, rise_first
 
 
 class Thing(NamedTuple):
@@ -50,3 +50,13 @@ def test_the_way_round_by_the_waist_axis_clears_the_tower():
     assert math.hypot(drawn_in[0], drawn_in[1]) == pytest.approx(HUB_RADIUS_MM, abs=1.0)
     assert all(obstruction(a, b, [tower]) is None for a, b in pairwise(route))
 
+
+
+def test_rising_first_clears_a_stack_beside_a_low_start():
+    start, goal = above(-40.0, 200.0, 60.0), above(-120.0, 200.0, 250.0)
+    stack = Thing(-120.0, 200.0, 190.0)  # what the goal is over: in the way only while the tip is below its top
+    assert obstruction(start, goal, [stack], hanging_mm=24.0) == stack
+    route = [start, *rise_first(start, goal), goal]
+    assert len(route) == 3
+    assert fk_pox(route[1])[2, 3] == pytest.approx(250.0, abs=1.0)
+    assert all(obstruction(a, b, [stack], hanging_mm=24.0) is None for a, b in pairwise(route))
