@@ -23,7 +23,9 @@ from armlab.tasks.layouts import SORT_LARGE, SORT_SMALL, Slot, buffer_spots, lin
 
 TOWER_SPOT = (0.0, 200.0)
 """Where To the sky builds its tower (mm) when it is clear: close enough in for the highest placement."""
-TOWER_SPOTS = (TOWER_SPOT, (-100.0, 180.0), (100.0, 180.0), (0.0, 150.0), (-150.0, 150.0), (150.0, 150.0))
+TOWER_SPOTS = (TOWER_SPOT, (-100.0, 180.0), (100.0, 180.0), (-150.0, 150.0), (150.0, 150.0))
+"""Tower spots in order of preference (mm); none straight in front of the look pose, whose arm would hide a
+tall tower's top from the camera."""
 TOWER_CLEARANCE_MM = 100.0
 """No other block may stand this close to the tower (fingers grasping it would knock the tower)."""
 FEED_SPOTS = ((-150.0, 150.0), (150.0, 150.0), (-200.0, 250.0), (200.0, 250.0))
@@ -206,7 +208,10 @@ def to_the_sky(station, level: int) -> Routine:
         top = planner.block_at(*tower, radius=30.0)
         if top is not None and height:
             tower = (top.x, top.y)  # follow the tower where it stands
-        height = round(planner.surface_at(*tower, radius=20.0) / EDGE_MM["large"])
+        seen = round(planner.surface_at(*tower, radius=20.0) / EDGE_MM["large"])
+        if seen < height - 1:
+            return f"tower of {height} blocks: the camera now sees {seen}, so nothing more is put on it"
+        height = seen
         if height >= limit:
             return f"tower of {height} blocks, the arm's limit"
         loose = _usable(planner, tower, blocked)
