@@ -32,16 +32,16 @@ TILT_STEP = math.radians(18.0)
 def obstruction(q_from, q_to, things, hanging_mm: float = 0.0):
     """The first of ``things`` (anything with x, y and top z, mm) that the tip, with ``hanging_mm`` of block
     below it, would hit on the joint-space move from ``q_from`` to ``q_to`` (rad); None when the way is clear.
-    What the tip starts or ends beside does not count: it is moving away from it, or going down beside it
-    anyway."""
+    What the tip starts beside, or ends below the top of within twice ``PASS_BY_MM``, does not count: it is
+    moving away from it, or going down beside it anyway."""
 
-    def hits(tip, thing) -> bool:
-        return (math.hypot(tip[0] - thing.x, tip[1] - thing.y) < PASS_BY_MM
+    def hits(tip, thing, reach: float = PASS_BY_MM) -> bool:
+        return (math.hypot(tip[0] - thing.x, tip[1] - thing.y) < reach
                 and tip[2] - hanging_mm < thing.z + PASS_OVER_MM)
 
     q_from, q_to = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
     start, end = fk_pox(q_from)[:3, 3], fk_pox(q_to)[:3, 3]
-    ahead = [t for t in things if not hits(start, t) and not hits(end, t)]
+    ahead = [t for t in things if not hits(start, t) and not hits(end, t, 2.0 * PASS_BY_MM)]
     for s in np.linspace(0.0, 1.0, WAY_SAMPLES)[1:-1]:
         tip = fk_pox(q_from + s * (q_to - q_from))[:3, 3]
         for thing in ahead:
