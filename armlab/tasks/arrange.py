@@ -36,9 +36,11 @@ def filled(planner: Planner, slot: Slot) -> bool:
 
 
 def _support(planner: Planner, slot: Slot) -> float:
-    """The surface (mm) the slot's block goes on: as measured when it is near the nominal height."""
+    """The surface (mm) a stacked slot's block goes on: the top of the stack as measured, unless something
+    stands higher than the slot's level (it is then cleared first); a stack short of a block (one not found)
+    so grows on from the block that is there, without a gap."""
     measured = planner.surface_at(slot.x, slot.y, SLOT_RADIUS_MM)
-    return measured if slot.level and abs(measured - slot.support_z) < LEVEL_TOLERANCE_MM else slot.support_z
+    return measured if slot.level and measured < slot.support_z + LEVEL_TOLERANCE_MM else slot.support_z
 
 
 def _serving(planner: Planner, slots) -> set[int]:
