@@ -20,5 +20,9 @@ class UnreachableError(ArmLabError):
     """A target pose lies outside what the arm can reach; nothing was moved."""
 
 
+class RouteBlockedError(UnreachableError):
+    """Every way to a target passes something standing on the board; nothing was moved."""
+
+
 class BadFileError(ArmLabError):
     """A file failed to parse or validate; it was left untouched and nothing was loaded from it."""

@@ -27,7 +27,7 @@ from itertools import pairwise
 import numpy as np
 
 from armlab.correction import Correction, Sample, pad_axis
-from armlab.errors import UnreachableError
+from armlab.errors import RouteBlockedError, UnreachableError
 from armlab.kinematics.fk import fk_pox
 from armlab.kinematics.grasp import CUBE_PERIOD, GraspPlan, face_aligned_roll, plan_grasp
 from armlab.kinematics.ik import solve_ik
@@ -274,8 +274,8 @@ class Planner:
 
     def _turn_toward(self, q) -> Routine:
         """Before travelling to ``q``: when the way there passes something standing taller than the tip will
-        be, rise first, or else go round by the waist axis (``routes``). Raises UnreachableError (before moving)
-        when both ways are blocked too."""
+        be, rise first, or else go round by the waist axis (``routes``). Raises RouteBlockedError (before
+        moving) when both ways are blocked too."""
         current = np.array(current_joints(self.station), dtype=float)
         things = [*self.scene.blocks, *self.scene.distractors]
         hanging = self.held.hold_mm if self.held else 0.0
@@ -290,8 +290,8 @@ class Planner:
                     yield from move_to(self.station, pose, self.settings.travel_speed)
                 return
         end = fk_pox(goal)[:3, 3]
-        raise UnreachableError(f"the way to ({end[0]:.0f}, {end[1]:.0f}, {end[2]:.0f}) mm is blocked by something "
-                               f"{thing.z:.0f} mm tall at ({thing.x:.0f}, {thing.y:.0f}); nothing moved")
+        raise RouteBlockedError(f"the way to ({end[0]:.0f}, {end[1]:.0f}, {end[2]:.0f}) mm is blocked by "
+                                f"something {thing.z:.0f} mm tall at ({thing.x:.0f}, {thing.y:.0f}); nothing moved")
 
     def _retreat(self, path: Path) -> Routine:
         """Come back up a path (all but its last pose, in reverse)."""

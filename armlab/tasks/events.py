@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 
-from armlab.errors import ArmLabError, UnreachableError
+from armlab.errors import ArmLabError, RouteBlockedError, UnreachableError
 from armlab.hardware.sim.world import SimObject, default_dims
 from armlab.kinematics.geometry import HOME
 from armlab.planning import EDGE_MM, GRASP_DEPTH_MM, RELEASE_CLEARANCE_MM, Planner, straight_approach
@@ -223,7 +223,7 @@ def to_the_sky(station, level: int) -> Routine:
             yield from planner.transfer(block, *tower, height * EDGE_MM["large"], spare_spots=spare)
         except ArmLabError as error:
             station.machine.say(f"To the sky: {error}; going on")
-            if isinstance(error, UnreachableError) and planner.held is None:
+            if isinstance(error, RouteBlockedError) and planner.held is None:
                 blocked.append((block.x, block.y))  # the tower stands in its way: use the others
             else:
                 failures += 1
