@@ -2,8 +2,9 @@
 from the world's ground truth; and the ``armlab event`` command's JSON.
 
 Two levels cannot reach the official maximum: Stack 'em high L3 builds the small rainbow stack but not the
-arch and semicircle rectangle (its 100 points), and To the sky stops short of the arm's kinematic limit when
-a tilted placement on a tall tower goes wrong; for those the test asks for what the station does build.
+arch and semicircle rectangle (its 100 points), and To the sky stops short of the arm's kinematic limit (the
+camera does not confirm a twelfth block, and on a tall tower the routine stops at the first placement that goes
+wrong); for those the test asks for what the station does build on any seed.
 """
 
 import json
