@@ -21,6 +21,9 @@ PASS_BY_MM = 55.0
 """The tip passes this far (mm, horizontally) from the centre of a block or object to miss it with open fingers."""
 PASS_OVER_MM = 10.0
 """The tip (or the bottom of what it holds) passes this far (mm) above anything it goes over."""
+BESIDE_MARGIN_MM = 15.0
+"""A tip this much further than ``PASS_BY_MM`` from something it is below the top of still stands beside it
+(the arm's own error)."""
 WAY_SAMPLES = 16
 """Points along a move at which the tip is checked against what stands on the board."""
 HUB_RADIUS_MM = 110.0
@@ -32,8 +35,8 @@ TILT_STEP = math.radians(18.0)
 def obstruction(q_from, q_to, things, hanging_mm: float = 0.0):
     """The first of ``things`` (anything with x, y and top z, mm) that the tip, with ``hanging_mm`` of block
     below it, would hit on the joint-space move from ``q_from`` to ``q_to`` (rad); None when the way is clear.
-    What the tip starts beside, or ends below the top of within twice ``PASS_BY_MM``, does not count: it is
-    moving away from it, or going down beside it anyway."""
+    What the tip starts beside (within ``PASS_BY_MM`` + ``BESIDE_MARGIN_MM``), or ends below the top of within
+    twice ``PASS_BY_MM``, does not count: it is moving away from it, or going down beside it anyway."""
 
     def hits(tip, thing, reach: float = PASS_BY_MM) -> bool:
         return (math.hypot(tip[0] - thing.x, tip[1] - thing.y) < reach
@@ -41,7 +44,8 @@ def obstruction(q_from, q_to, things, hanging_mm: float = 0.0):
 
     q_from, q_to = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
     start, end = fk_pox(q_from)[:3, 3], fk_pox(q_to)[:3, 3]
-    ahead = [t for t in things if not hits(start, t) and not hits(end, t, 2.0 * PASS_BY_MM)]
+    ahead = [t for t in things if not hits(start, t, PASS_BY_MM + BESIDE_MARGIN_MM)
+             and not hits(end, t, 2.0 * PASS_BY_MM)]
     for s in np.linspace(0.0, 1.0, WAY_SAMPLES)[1:-1]:
         tip = fk_pox(q_from + s * (q_to - q_from))[:3, 3]
         for thing in ahead:
