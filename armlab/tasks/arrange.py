@@ -19,6 +19,8 @@ from armlab.tasks.layouts import Slot
 SLOT_RADIUS_MM = 22.0
 """How far from a slot's centre its block may sit (mm)."""
 LEVEL_TOLERANCE_MM = 12.0
+ARRANGE_PASSES = 2
+"""Passes over the slots: a second one fills slots emptied after their turn."""
 
 
 def holds(slot: Slot, block) -> bool:
@@ -83,7 +85,18 @@ def arrange(planner: Planner, slots: list[Slot], spare, deadline: float, finger_
             precision_mm: float | None = None) -> Routine:
     """Fill ``slots`` in order from the blocks seen, until done or the clock passes ``deadline`` (s); returns
     a status line saying how many slots are filled and why it stopped. ``finger_yaw`` and ``precision_mm`` are
-    passed on to ``Planner.transfer``."""
+    passed on to ``Planner.transfer``. A slot emptied after its turn (its block set aside as in the way of a
+    later one) is filled on a second pass."""
+    status = ""
+    for _ in range(ARRANGE_PASSES):
+        status = yield from _fill(planner, slots, spare, deadline, finger_yaw, precision_mm)
+        if all(filled(planner, s) for s in slots) or planner.station.clock.now() > deadline:
+            break
+    return status
+
+
+def _fill(planner: Planner, slots: list[Slot], spare, deadline: float, finger_yaw, precision_mm) -> Routine:
+    """One pass of ``arrange`` over the slots; returns its status line."""
     clock = planner.station.clock
     missing, failed = [], []
     for n, slot in enumerate(slots):
