@@ -35,7 +35,7 @@ from armlab.kinematics.pose import approach_angles
 from armlab.motion import current_joints, move_to, set_gripper
 from armlab.routes import hub_route, obstruction, rise_first
 from armlab.routines import Routine, RoutineError, Until
-from armlab.vision.blocks import Block, Detections, detect_blocks
+from armlab.vision.blocks import Block, Detections, Distractor, detect_blocks
 
 EDGE_MM = {"large": 38.0, "small": 25.0}
 """Block edge (mm) by size class."""
@@ -59,6 +59,30 @@ RELEASE_MARGIN_MM = 8.0
 """A release is done once the fingers are this much wider than the block (mm)."""
 RELEASE_CLEARANCE_MM = 4.0
 """Gap left under a block when it is released (mm)."""
+
+
+@dataclass(frozen=True)
+class Grip:
+    """How a piece is held (mm): width between the fingers, height, how far below its top the tip goes to
+    grasp it, and the gap left under it when it is released."""
+
+    width: float
+    height: float
+    depth: float
+    clearance: float = RELEASE_CLEARANCE_MM
+
+
+PIECES = {"arch": Grip(38.0, 38.0, 6.0, 8.0), "semicircle": Grip(38.0, 22.0, 8.0, 8.0)}
+"""The large arch and semicircle, each held by its two ends. Both are held high and let go higher than a cube:
+the fingertips then stay above the semicircle under an arch, and above the arch under a semicircle, whose ends
+are flush with the fingers' (the arm's sag makes every grasp deeper than sent)."""
+
+
+def grip(kind: str, size: str) -> Grip:
+    """How a piece of ``kind`` (cube, arch, semicircle) and ``size`` is held."""
+    if kind == "cube":
+        return Grip(EDGE_MM[size], EDGE_MM[size], GRASP_DEPTH_MM[size])
+    return PIECES[kind]
 FRAME_TIMEOUT = 10.0
 """Longest wait (s) for a camera frame."""
 DETECT_TIMEOUT = 120.0
@@ -84,6 +108,9 @@ LEARN_MIN_DOWN = math.cos(math.radians(30.0))
 """Placements are learned from when the gripper axis was within 30° of straight down (its downward component)."""
 OBSTACLE_MARGIN_MM = 5.0
 """A block closer to a target than the two half edges plus this (mm) is in the way."""
+HIDDEN_PART_MM = 6.0
+"""A distractor of a hidden block's colour seen on its spot this close to its top's height (mm) is the part of
+it left in view."""
 FOOTPRINT_MM = {"large": 28.0, "small": 20.0}
 """Radius (mm) of a circle around a block that keeps other blocks and fingers off it."""
 
@@ -111,9 +138,9 @@ class Settings:
 
 @dataclass(frozen=True)
 class Held:
-    """The block in the gripper: colour, size, edge (mm), the tip's height above its bottom face (mm), and how
-    it was grasped: where it was seen (x, y mm), where the tip was sent (x, y, z) and the pad axis then (for the
-    ``Correction``)."""
+    """The block in the gripper: colour, size, width between the fingers (mm), the tip's height above its
+    bottom face (mm), and how it was grasped: where it was seen (x, y mm), where the tip was sent (x, y, z) and
+    the pad axis then (for the ``Correction``); its kind and height (mm)."""
 
     color: str
     size: str
@@ -122,12 +149,14 @@ class Held:
     seen: np.ndarray
     grasp: np.ndarray
     pad: np.ndarray
+    kind: str = "cube"
+    height: float = 0.0
 
 
 @dataclass(frozen=True)
 class Release:
     """A block set down: where the tip was sent (x, y, z mm), the pad axis then (None when the gripper was
-    tilted, which the ``Correction`` does not model), and the block it held."""
+    tilted, which the ``Correction`` does not model, or the piece was not a cube), and the block it held."""
 
     sent: np.ndarray
     pad: np.ndarray | None
@@ -149,6 +178,14 @@ def _look_pose() -> np.ndarray:
 
 LOOK = _look_pose()
 """Joint angles (rad) of the pose the arm takes while the camera looks."""
+
+
+def piece(distractor: Distractor) -> Block:
+    """The arch or semicircle ``distractor`` as a piece to move, its yaw the finger axis holding it by its ends
+    (along a semicircle's ridge, across an arch's span)."""
+    yaw = distractor.yaw_deg + (90.0 if distractor.kind == "arch" else 0.0)
+    return Block(distractor.color, "large", distractor.x, distractor.y, distractor.z, yaw, 0, distractor.confidence,
+                 PIECES[distractor.kind].width, distractor.kind)
 
 
 def straight_approach(x: float, y: float, z: float, yaw: float, current, face_period: float = CUBE_PERIOD,
@@ -208,8 +245,29 @@ class Planner:
         yield Until(job.done, DETECT_TIMEOUT, "block detection")
         if job.exception() is not None:
             raise job.exception()
-        self.scene = job.result()
+        seen = job.result()
+        self.scene = Detections(seen.blocks + tuple(self._still_hidden(seen)), seen.distractors)
         return self.scene
+
+    def _still_hidden(self, seen: Detections) -> list[Block]:
+        """Blocks known from earlier looks that ``seen`` does not show although nothing was taken from there:
+        no block of their colour and size is seen anywhere, and on their spot nothing is seen but, perhaps, a
+        part of them (a tall stack in front hides them from the camera, wholly or partly). They stay in the
+        scene, to be picked where they were."""
+        def apart(thing, block) -> bool:
+            return math.hypot(thing.x - block.x, thing.y - block.y) > FOOTPRINT_MM[block.size]
+
+        def part_of(thing, block) -> bool:
+            return thing.color == block.color and abs(thing.z - block.z) < HIDDEN_PART_MM
+
+        return [b for b in self.scene.blocks
+                if not any(s.color == b.color and s.size == b.size for s in seen.blocks)
+                and all(apart(t, b) for t in seen.blocks)
+                and all(apart(d, b) or part_of(d, b) for d in seen.distractors)]
+
+    def _forget(self, block: Block) -> None:
+        """Take ``block`` out of the scene: it was picked up, or it is not where it was seen."""
+        self.scene = Detections(tuple(b for b in self.scene.blocks if b != block), self.scene.distractors)
 
     def clearance_z(self) -> float:
         """Tip height (mm) at which the arm clears every block and object seen, carrying what it holds."""
@@ -227,6 +285,12 @@ class Planner:
         """The top block seen nearest (x, y) within ``radius`` mm, if any."""
         near = [b for b in self.scene.blocks if math.hypot(b.x - x, b.y - y) < radius]
         return min(near, key=lambda b: math.hypot(b.x - x, b.y - y), default=None)
+
+    def pieces(self, kind: str = "cube") -> list[Block]:
+        """The top blocks seen (``kind`` cube), or the arches or semicircles seen, as pieces to move."""
+        if kind == "cube":
+            return list(self.scene.blocks)
+        return [piece(d) for d in self.scene.distractors if d.kind == kind]
 
     def free_spot(self, size: str, candidates) -> tuple[float, float]:
         """The first of ``candidates`` (x, y mm) clear of everything seen and of the reserved spots."""
@@ -330,16 +394,20 @@ class Planner:
         up first)."""
         if self.held is not None:
             raise RoutineError(f"already holding a {self.held.color} block; place it first")
-        edge = EDGE_MM[block.size]
-        z = max(FLOOR_TIP_Z, block.z - GRASP_DEPTH_MM[block.size] - extra_depth)
+        held_by = grip(block.kind, block.size)
+        edge, height = held_by.width, held_by.height
+        z = max(FLOOR_TIP_Z, block.z - held_by.depth - extra_depth)
         x, y = self.correction.command(block.x, block.y, z)
-        yaw, period = (finger_yaw, math.pi) if finger_yaw is not None else (math.radians(block.yaw_deg), CUBE_PERIOD)
+        yaw, period = math.radians(block.yaw_deg), CUBE_PERIOD if block.kind == "cube" else math.pi
+        if finger_yaw is not None:
+            yaw, period = finger_yaw, math.pi
         path = self.path_to(x, y, z, yaw, period)
         if self.station.arm.gripper_status != "open":
             yield from set_gripper(self.station, "open")
         yield from self._follow(path)
         yield from set_gripper(self.station, "closed", GRASP_PRESSURE)
         arm = self.station.arm
+        self._forget(block)
         if not arm.grasp_confirmed(edge - GRASP_TOLERANCE_MM, edge + GRASP_TOLERANCE_MM):
             opening = arm.gripper_opening_mm or 0.0
             yield from set_gripper(self.station, "open")
@@ -347,8 +415,8 @@ class Planner:
             raise GraspMissed(f"missed the {block.color} {block.size} block at ({block.x:.0f}, {block.y:.0f}) mm: "
                               f"the fingers closed to {opening:.0f} mm, expected {edge:.0f} ± "
                               f"{GRASP_TOLERANCE_MM:.0f} mm")
-        self.held = Held(block.color, block.size, edge, z - (block.z - edge), np.array([block.x, block.y]),
-                         np.array([x, y, z]), pad_axis(fk_pox(path.poses[-1])))
+        self.held = Held(block.color, block.size, edge, z - (block.z - height), np.array([block.x, block.y]),
+                         np.array([x, y, z]), pad_axis(fk_pox(path.poses[-1])), block.kind, height)
         yield from self._retreat(path)
         return self.held
 
@@ -360,7 +428,7 @@ class Planner:
         held = self.held
         if held is None:
             raise RoutineError("nothing in the gripper to place")
-        z = support_z + held.hold_mm + RELEASE_CLEARANCE_MM
+        z = support_z + held.hold_mm + grip(held.kind, held.size).clearance
         sx, sy = self.correction.command(x, y, z)
         yaw, period = (finger_yaw, math.pi) if finger_yaw is not None else (math.atan2(sy, sx), CUBE_PERIOD)
         path = self.path_to(sx, sy, z, yaw, period)
@@ -375,7 +443,8 @@ class Planner:
         self.held = None
         yield from self._retreat(path)
         T = fk_pox(path.poses[-1])
-        return Release(np.array([sx, sy, z]), pad_axis(T) if -T[2, 0] > LEARN_MIN_DOWN else None, held)
+        learn = -T[2, 0] > LEARN_MIN_DOWN and held.kind == "cube"  # an arch slides onto what it goes over
+        return Release(np.array([sx, sy, z]), pad_axis(T) if learn else None, held)
 
     def _release(self, held: Held) -> Routine:
         """Open until the fingers read clear of the block (an opening that stalls is commanded again); if they
@@ -391,11 +460,11 @@ class Planner:
     def confirm(self, x: float, y: float, support_z: float, release: Release) -> Routine:
         """Look, find the block of ``release`` near (x, y) on ``support_z``, learn the arm's error from where it
         landed; returns the Block. Raises BlockDropped when it is not there (fallen, toppled)."""
-        color, size = release.held.color, release.held.size
+        color, size, kind = release.held.color, release.held.size, release.held.kind
         yield from self.look()
-        block = self.placed(color, size, x, y, support_z)
+        block = self.placed(color, size, x, y, support_z, kind)
         if block is None:
-            seen = self.find(color, size, near=(x, y))
+            seen = self.find(color, size, near=(x, y), kind=kind)
             where = f"; nearest seen at ({seen.x:.0f}, {seen.y:.0f}, {seen.z:.0f}) mm" if seen else ""
             raise BlockDropped(f"the {color} {size} block is not at ({x:.0f}, {y:.0f}) mm on a {support_z:.0f} mm "
                                f"surface after placing it (it fell or toppled){where}")
@@ -405,10 +474,12 @@ class Planner:
                                          held.grasp, held.pad))
         return block
 
-    def placed(self, color: str, size: str, x: float, y: float, support_z: float) -> Block | None:
-        """The seen block of ``color`` and ``size`` standing at (x, y) mm on a surface at ``support_z``, if any."""
-        top = support_z + EDGE_MM[size]
-        near = [b for b in self.scene.blocks if b.color == color and b.size == size and abs(b.z - top) < 12.0
+    def placed(self, color: str, size: str, x: float, y: float, support_z: float, kind: str = "cube"
+               ) -> Block | None:
+        """The seen block (or piece of ``kind``) of ``color`` and ``size`` standing at (x, y) mm on a surface at
+        ``support_z``, if any."""
+        top = support_z + grip(kind, size).height
+        near = [b for b in self.pieces(kind) if b.color == color and b.size == size and abs(b.z - top) < 12.0
                 and math.hypot(b.x - x, b.y - y) < PLACE_TOLERANCE_MM]
         return min(near, key=lambda b: math.hypot(b.x - x, b.y - y), default=None)
 
@@ -428,11 +499,13 @@ class Planner:
         below = self.block_at(x, y)
         if below is not None and expected > 0 and abs(below.z - expected) < 12.0:
             x, y = below.x, below.y  # stack on the block as it stands, not on the nominal spot
-        self.check_reachable(x, y, expected + EDGE_MM[block.size] - GRASP_DEPTH_MM[block.size] + RELEASE_CLEARANCE_MM)
+        held_by = grip(block.kind, block.size)
+        height = held_by.height
+        self.check_reachable(x, y, expected + height - held_by.depth + held_by.clearance)
         if precision_mm is None:
             return (yield from self._move(block, x, y, expected, finger_yaw, spare_spots, attempts))
         spread = math.hypot(self.correction.uncertainty_mm(block.x, block.y, block.z),
-                            self.correction.uncertainty_mm(x, y, expected + EDGE_MM[block.size]))
+                            self.correction.uncertainty_mm(x, y, expected + height))
         sx, sy = self._staging(block, x, y, expected) if spread > STAGE_ABOVE_MM else (x, y)
         placed = yield from self._move(block, sx, sy, expected, finger_yaw, spare_spots, attempts, nominal=(x, y))
         for _ in range(NUDGES):
@@ -478,11 +551,11 @@ class Planner:
                 last = error
                 self.station.machine.say(f"{error}; looking again")
                 yield from self.look()
-                placed = self.placed(block.color, block.size, x, y, expected)
+                placed = self.placed(block.color, block.size, x, y, expected, block.kind)
                 if placed is not None:
                     return placed
-                found = (self.find(block.color, block.size, near=(block.x, block.y), radius=RELOCATE_MM)
-                         or self.find(block.color, block.size, near=(x, y), radius=RELOCATE_MM))
+                found = (self.find(block.color, block.size, (block.x, block.y), RELOCATE_MM, block.kind)
+                         or self.find(block.color, block.size, (x, y), RELOCATE_MM, block.kind))
                 if found is None:
                     raise RoutineError(f"{error}; the block is no longer seen") from error
                 block = found
@@ -490,13 +563,14 @@ class Planner:
 
     def _obstacle(self, x: float, y: float, expected: float, block: Block) -> Block | None:
         """The seen block, other than ``block``, standing where ``block`` would stand at (x, y) above a surface
-        at ``expected`` mm (nearest first). Raises RoutineError when something that is not a block is there."""
+        at ``expected`` mm (nearest first). Raises RoutineError when something that is not a block is there
+        (an arch goes over what is there)."""
         near = [b for b in self.scene.blocks if b.z > expected + 10.0
                 and math.hypot(b.x - x, b.y - y) < (EDGE_MM[block.size] + EDGE_MM[b.size]) / 2.0 + OBSTACLE_MARGIN_MM
                 and math.hypot(b.x - block.x, b.y - block.y) > 2.0]
         if near:
             return min(near, key=lambda b: math.hypot(b.x - x, b.y - y))
-        if self.surface_at(x, y) > expected + 10.0 and self.block_at(x, y) is None:
+        if block.kind != "arch" and self.surface_at(x, y) > expected + 10.0 and self.block_at(x, y) is None:
             raise RoutineError(f"the target ({x:.0f}, {y:.0f}) mm is taken by something that is not a block")
         return None
 
@@ -508,8 +582,10 @@ class Planner:
         yield from self.transfer(occupant, *spot, support_z=0.0, attempts=2)
         yield from self.look()
 
-    def find(self, color: str, size: str, near=(0.0, 0.0), radius: float = math.inf) -> Block | None:
-        """The seen top block of ``color`` and ``size`` nearest ``near`` (within ``radius`` mm)."""
-        matches = [b for b in self.scene.blocks if b.color == color and b.size == size
+    def find(self, color: str, size: str, near=(0.0, 0.0), radius: float = math.inf, kind: str = "cube"
+             ) -> Block | None:
+        """The seen top block (or piece of ``kind``) of ``color`` and ``size`` nearest ``near`` (within
+        ``radius`` mm)."""
+        matches = [b for b in self.pieces(kind) if b.color == color and b.size == size
                    and math.hypot(b.x - near[0], b.y - near[1]) < radius]
         return min(matches, key=lambda b: math.hypot(b.x - near[0], b.y - near[1]), default=None)

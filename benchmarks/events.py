@@ -18,6 +18,12 @@ from armlab.tasks.event_command import DEFAULT_SPEED, run_event
 from armlab.tasks.events import EVENTS, tower_limit
 
 
+def _full(result: dict) -> bool:
+    """Full points, no failure, inside the time limit."""
+    return (not result["failure"] and result["score"] >= result["max_score"]
+            and result["time_s"] <= result["time_limit_s"])
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20, help="seeds 0 … N−1 per level (default 20)")
@@ -39,10 +45,10 @@ def main(argv=None) -> int:
             for seed in range(args.seeds):
                 result = run_event(name, level, seed, args.speed)
                 results.append(result)
-                if result["failure"] or result["score"] < result["max_score"]:
+                if not _full(result):
                     print(f"    seed {seed}: {result['score']}/{result['max_score']} in {result['time_s']} s "
                           f"{result['failure'] or result['details']}", flush=True)
-            ok = sum(r["score"] >= r["max_score"] and not r["failure"] for r in results)
+            ok = sum(_full(r) for r in results)
             all_ok &= ok == len(results)
             times = [r["time_s"] for r in results]
             note = f"{time.perf_counter() - began:.0f} s wall"

@@ -24,10 +24,12 @@ ARRANGE_PASSES = 2
 
 
 def holds(slot: Slot, block) -> bool:
-    """True when ``block`` (a detection) sits on ``slot`` at its level with its size and colour."""
+    """True when ``block`` (a detection) sits on ``slot`` with its size and colour, at its level; a block of
+    the slot's own colour also lower (a stack short of a block, one not found, grows on without a gap)."""
+    above = block.z - slot.support_z - EDGE_MM[slot.size]
     return (block.size == slot.size and (slot.color is None or block.color == slot.color)
             and math.hypot(block.x - slot.x, block.y - slot.y) < SLOT_RADIUS_MM
-            and abs(block.z - slot.support_z - EDGE_MM[slot.size]) < LEVEL_TOLERANCE_MM)
+            and (abs(above) < LEVEL_TOLERANCE_MM or (slot.color is not None and above < 0.0)))
 
 
 def filled(planner: Planner, slot: Slot) -> bool:

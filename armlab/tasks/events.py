@@ -20,6 +20,7 @@ from armlab.routines import Routine
 from armlab.tasks import scoring
 from armlab.tasks.arrange import arrange, recover, unstack
 from armlab.tasks.layouts import SORT_LARGE, SORT_SMALL, Slot, buffer_spots, line, rainbow, stack
+from armlab.tasks.rectangle import build_rectangle
 
 TOWER_SPOT = (0.0, 200.0)
 """Where To the sky builds its tower (mm) when it is clear: close enough in for the highest placement."""
@@ -149,7 +150,8 @@ def line_em_up(station, level: int) -> Routine:
 
 
 def stack_em_high(station, level: int) -> Routine:
-    """Rainbow stacks, red at the bottom, on the first of STACK_SPOTS clear of distractors (W24 Event 4)."""
+    """Rainbow stacks, red at the bottom, on the first of STACK_SPOTS clear of distractors (W24 Event 4); at L3
+    the small stack, then the arches and semicircles as one rectangle on the spot a large stack would take."""
     planner, start = yield from _begin(station)
     clear = [(x, y) for x, y in STACK_SPOTS
              if all(math.hypot(d.x - x, d.y - y) > 60.0 for d in planner.scene.distractors)] + list(STACK_SPOTS)
@@ -160,7 +162,11 @@ def stack_em_high(station, level: int) -> Routine:
     slots = []
     for size in sizes:
         slots += stack(*spots[size], size, rainbow(_seen(planner, size)))
-    return (yield from arrange(planner, slots, spare, start + EVENTS["stack_em_high"].time_limit_s))
+    deadline = start + EVENTS["stack_em_high"].time_limit_s
+    status = yield from arrange(planner, slots, spare, deadline)
+    if level < 3:
+        return status
+    return f"{status}; {(yield from build_rectangle(planner, *spots['large'], spare, deadline))}"
 
 
 def _usable(planner: Planner, tower, blocked) -> list:

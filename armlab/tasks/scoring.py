@@ -19,6 +19,8 @@ ON_TOP_MM = 2.0
 LINE_TOLERANCE_MM = 30.0
 LINE_LENGTH_MM = 300.0
 TAG_RADIUS_MM = 30.0
+RECTANGLE_MM = 10.0
+"""How far off the piece below (mm) a piece of an arch and semicircle stack may stand."""
 
 
 @dataclass(frozen=True)
@@ -161,9 +163,30 @@ def line_em_up(objects, level: int, distractors_touched: bool) -> Score:
     return Score(points, max_points, tuple(details))
 
 
+def rectangle_height(objects) -> int:
+    """Pieces, from the board up, of the tallest arch and semicircle stack in order: a semicircle, an arch
+    over it (seated on the same surface within ``ON_TOP_MM``, centred within ``RECTANGLE_MM``), the next
+    semicircle on the arch, …, colours in rainbow order."""
+    pieces = [o for o in objects if o.kind in ("arch", "semicircle") and o.upright]
+    best = 0
+    for base in (p for p in pieces if p.kind == "semicircle" and p.bottom < ON_TOP_MM):
+        column = [base]
+        while True:
+            below = column[-1]
+            kind = "arch" if below.kind == "semicircle" else "semicircle"
+            level = below.bottom if kind == "arch" else below.top
+            nxt = [p for p in pieces if p.kind == kind and p not in column and abs(p.bottom - level) < ON_TOP_MM
+                   and math.hypot(p.x - below.x, p.y - below.y) < RECTANGLE_MM]
+            if not nxt:
+                break
+            column.append(nxt[0])
+        best = max(best, ordered_height(column))
+    return best
+
+
 def stack_em_high(objects, level: int) -> Score:
     """Per stack of one size in rainbow order from red: 10 + 20 + … per block, +40 when all six stand;
-    L3 also gives +100 for the arch and semicircle stack (not attempted here: counted in the maximum)."""
+    L3 also gives +100 when the three semicircles and three arches stand as one rectangle in rainbow order."""
     sizes = ("large",) if level == 1 else ("large", "small") if level == 2 else ("small",)
     points, max_points, details = 0, 0, []
     for size in sizes:
@@ -176,7 +199,11 @@ def stack_em_high(objects, level: int) -> Score:
         max_points += stack_points(6) + 40
         details.append(f"{size} stack of {best}")
     if level == 3:
+        pieces = sum(o.kind in ("arch", "semicircle") for o in objects)
+        height = rectangle_height(objects)
+        points += 100 if pieces and height == pieces else 0
         max_points += 100
+        details.append(f"rectangle of {height}/{pieces} arches and semicircles")
     return Score(points, max_points, tuple(details))
 
 

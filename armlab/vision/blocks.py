@@ -43,23 +43,26 @@ MIN_PATCH_PX = 16
 MIN_CORE_PX = 12
 """Smallest flat core (px) that seeds a face."""
 RING_PX = 16
+"""How far around a face (px) its surroundings are examined: far enough to see a rim two blocks down."""
 SQUARE_3, SQUARE_5 = np.ones((3, 3), np.uint8), np.ones((5, 5), np.uint8)
 RING_KERNEL = np.ones((2 * RING_PX + 1, 2 * RING_PX + 1), np.uint8)
-SLOPED_SHARE = 0.1
-"""Sloped pixels beside a face, as a share of its own, that make it a semicircle's top (a cube's sides are
-vertical: their points lie on its outline)."""
-LOW_TOP_RATIO = 0.8
-"""A face standing lower than this share of its width is the flat crown of a semicircle (a cube is as tall
-as it is wide)."""
-SLOPE_CHECK_BELOW_MM = 30.0
-"""Faces lower than this are checked for sloped surroundings (a semicircle's top stands ≤ 22 mm high)."""
-"""How far around a face (px) its surroundings are examined: far enough to see a rim two blocks down."""
+ROUNDED_DROP_MM = 2.0
+"""A face whose flat interior falls away by more than this (mm, outer thirds against the middle third) is a
+semicircle's rounded crown (measured 3.5–6.5 mm; a flat top < 1 mm)."""
+ROUND_BODY_DROP_MM = 9.0
+"""Points up to this far below a rounded crown, just outside it, are its body's upper half (a semicircle is 22 mm
+high); a support under it lies lower."""
+ARCH_ENDS_MM = 22.0
+"""How far beyond a semicircle's crown (~30 mm wide) the top of an arch under it reaches (64 mm wide: 17 mm,
+± placing)."""
+BODY_PERCENTILES = (2.0, 98.0)
+"""Percentiles of a rounded body's points taken as its extents (robust to stray depth)."""
 RIM_MIN_PX = 40
 """Pixels whole small blocks' heights below a small top face, just outside it, that show a large block's rim."""
 RIM_OUTSIDE_MM = (1.5, 10.0)
+"""How far outside a small top face a large block's rim lies ((38 − 25) / 2 mm, ± stacking offsets)."""
 RIM_PREFERENCE_MM = 2.0
 """How much worse (mm) a stack with a rim may fit a top face's height and still be preferred to one without."""
-"""How far outside a small top face a large block's rim lies ((38 − 25) / 2 mm, ± stacking offsets)."""
 
 
 @dataclass(frozen=True)
@@ -91,7 +94,11 @@ class DetectionConfig:
 @dataclass(frozen=True)
 class Block:
     """A block's visible top face: colour, size class, centre (x, y, z mm; z = top face), yaw (deg, modulo
-    90° in (−45, 45]), blocks under it, confidence 0–1, and the measured edge of the face (mm)."""
+    90° in (−45, 45]), blocks under it, confidence 0–1, and the measured edge of the face (mm).
+
+    The detector reports cubes only; ``kind`` names another piece the planner is asked to move (an arch or a
+    semicircle, made from its ``Distractor``), whose ``yaw_deg`` is then the finger axis that holds it by its
+    ends (modulo 180°)."""
 
     color: str
     size: str
@@ -102,6 +109,7 @@ class Block:
     stack_level: int
     confidence: float
     edge_mm: float
+    kind: str = "cube"
 
     def corners(self) -> np.ndarray:
         """World corners (4×3, mm) of the measured top face."""
@@ -118,8 +126,10 @@ class Block:
 
 @dataclass(frozen=True)
 class Distractor:
-    """Something on the board that is not a block: its kind, top centre (x, y, z mm), confidence, colour name
-    (nearest class) and top outline (N×2 world mm at height z)."""
+    """Something on the board that is not a block: its kind, centre (x, y mm; a rounded top's from its whole
+    body), top height z (mm), confidence, colour name (nearest class), top outline (N×2 world mm at height z)
+    and the direction of the top face's longer side (yaw, deg in (−90, 90]: an arch's span, a semicircle's
+    ridge)."""
 
     kind: str
     x: float
@@ -128,6 +138,7 @@ class Distractor:
     confidence: float
     color: str
     outline: tuple[tuple[float, float], ...] = ()
+    yaw_deg: float = 0.0
 
     def to_dict(self) -> dict:
         return {"x": round(self.x, 1), "y": round(self.y, 1), "z": round(self.z, 1), "kind": self.kind}
@@ -206,15 +217,16 @@ class _Crop:
 
 @dataclass(frozen=True, eq=False)
 class _Candidate:
-    """A measured face, its colour, and what surrounds it: sloped surfaces falling away from it (a
-    semicircle's top), the rim of a larger block one small block lower, or the edge of the region of interest."""
+    """A measured face, its colour, whether it is rounded (a semicircle's crown; then its body's centre), the
+    rim of a larger block one small block lower around it, and whether the region of interest cuts it."""
 
     face: Face
     color: str
     color_confidence: float
-    sloped: bool
-    rim_drop: float | None
+    rounded: bool
+    rim_drops: tuple[float, ...]
     clipped: bool
+    body_centre: np.ndarray | None = None
 
 
 def _patch_faces(crop: _Crop, config: DetectionConfig, maps: WorldMaps, color) -> list[_Candidate]:
@@ -245,7 +257,7 @@ def _patch_faces(crop: _Crop, config: DetectionConfig, maps: WorldMaps, color) -
             if face is None or face.area < config.min_face_mm2:
                 continue
             taken |= mask
-            faces += [_candidate(f, crop, valid, flat, maps, bgr, color_labels, config)
+            faces += [_candidate(f, crop, valid, maps, bgr, color_labels, config)
                       for f in _split_row(face, config, maps)]
     return faces
 
@@ -289,20 +301,20 @@ def _split_row(face: Face, config: DetectionConfig, maps: WorldMaps) -> list[Fac
     return parts
 
 
-def _candidate(face: Face, crop: _Crop, valid, flat, maps: WorldMaps, bgr, color_labels, config) -> _Candidate:
-    """Colour the face from its interior and look at the pixels up to ``RING_PX`` around it: for sloped
-    surfaces when it is low enough to be a semicircle's top, for a rim when it is a small block on others."""
+def _candidate(face: Face, crop: _Crop, valid, maps: WorldMaps, bgr, color_labels, config) -> _Candidate:
+    """Colour the face from its interior, measure how rounded it is, and look at the pixels up to ``RING_PX``
+    around it: for the body of a rounded top (a semicircle's), for a rim when it is a small block on others."""
     inner = face.core if np.count_nonzero(face.core) >= 10 else face.mask
     name, confidence = config.colors.classify(bgr[inner], color_labels[inner])
+    rounded = _crown_drop(face, crop, maps) > ROUNDED_DROP_MM
     mask = face.mask.view(np.uint8)
     rows, cols = np.flatnonzero(face.mask.any(axis=1)), np.flatnonzero(face.mask.any(axis=0))
     box = crop.inside[max(rows[0] - 2, 0) : rows[-1] + 3, max(cols[0] - 2, 0) : cols[-1] + 3]
     clipped = not box.all() and bool(np.any((cv2.dilate(mask, SQUARE_5) > 0) & ~crop.inside))
-    check_slope = face.z < SLOPE_CHECK_BELOW_MM
     small_on_top = face.z > config.small_mm + config.stack_tolerance_mm and face.length < (
         config.large_mm + config.small_mm) / 2.0
-    if not (check_slope or small_on_top):
-        return _Candidate(face, name, confidence, False, None, clipped)
+    if not (rounded or small_on_top):
+        return _Candidate(face, name, confidence, False, (), clipped)
     ring = (cv2.dilate(mask, RING_KERNEL) > 0) & (mask == 0) & valid
     fr, fc = np.nonzero(ring)
     r0, c0 = crop.origin
@@ -311,22 +323,53 @@ def _candidate(face: Face, crop: _Crop, valid, flat, maps: WorldMaps, bgr, color
     local = (points[:, :2] - face.centre) @ np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
     outside = np.max(np.abs(local) - face.extent / 2.0, axis=1)
     drop = face.z - points[:, 2]
-    sloping = (flat[fr, fc] == 0) & (outside > 2.0) & (outside < 12.0) & (drop > config.band_mm) & (drop < 22.0)
-    sloped = check_slope and np.count_nonzero(sloping) > SLOPED_SHARE * mask.sum()
-    rim = _rim_drop(outside, drop, config) if small_on_top else None
-    return _Candidate(face, name, confidence, bool(sloped), rim, clipped)
+    rim = _rim_drops(outside, drop, config) if small_on_top else ()
+    body = None
+    if rounded:
+        body = _body_centre(face, local[(outside < 12.0) & (drop < ROUND_BODY_DROP_MM) & (drop > -config.band_mm)])
+    return _Candidate(face, name, confidence, rounded, rim, clipped, body)
 
 
-def _rim_drop(outside: np.ndarray, drop: np.ndarray, config: DetectionConfig) -> float | None:
-    """How far below a small top face the rim of a large block shows around it (mm; None when none does).
+def _crown_drop(face: Face, crop: _Crop, maps: WorldMaps) -> float:
+    """How much lower (mm, mean) the outer thirds of the face's flat interior lie than its middle third,
+    across whichever of its axes they drop most: a few mm on a semicircle's rounded crown, ~0 on a flat top."""
+    rows, cols = np.nonzero(face.core & (crop.depth > 0))
+    if len(rows) < 30:
+        return 0.0
+    r0, c0 = crop.origin
+    points = maps.points(crop.depth[rows, cols], rows + r0, cols + c0)
+    a = face.yaw
+    local = (points[:, :2] - face.centre) @ np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+    drops = [0.0]
+    for axis in (0, 1):
+        u = np.abs(local[:, axis]) / max(face.extent[axis] / 2.0, 1e-6)
+        middle, outer = points[u < 1.0 / 3.0, 2], points[u > 2.0 / 3.0, 2]
+        if len(middle) >= 10 and len(outer) >= 10:
+            drops.append(float(middle.mean() - outer.mean()))
+    return max(drops)
 
-    Between them lie only small blocks, so the rim is searched at whole multiples of a small block's height.
+
+def _body_centre(face: Face, around: np.ndarray) -> np.ndarray:
+    """World centre (2,, mm) of a rounded top's body: the middle of the extents, along the face's axes, of the
+    face and the points ``around`` it (face-local mm) of its upper half. The flat crown alone is
+    off centre by a few mm where one slope is seen more steeply than the other."""
+    a = face.yaw
+    rotation = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+    local = np.vstack([around, (face.outline - face.centre) @ rotation])
+    low, high = np.percentile(local, BODY_PERCENTILES, axis=0)
+    return face.centre + rotation @ ((low + high) / 2.0)
+
+
+def _rim_drops(outside: np.ndarray, drop: np.ndarray, config: DetectionConfig) -> tuple[float, ...]:
+    """How far below a small top face rims of larger blocks show around it (mm, nearest first; a small block
+    set off centre on another also shows the one under it).
+
+    Between them lie only small blocks, so rims are searched at whole multiples of a small block's height.
     """
     beside = (outside > RIM_OUTSIDE_MM[0]) & (outside < RIM_OUTSIDE_MM[1])
     k = np.rint(drop[beside] / config.small_mm)
     k = k[(k >= 1) & (np.abs(drop[beside] - k * config.small_mm) < 5.0)].astype(np.int64)
-    found = np.flatnonzero(np.bincount(k, minlength=2) >= RIM_MIN_PX)
-    return float(found[0] * config.small_mm) if len(found) else None
+    return tuple(float(n * config.small_mm) for n in np.flatnonzero(np.bincount(k, minlength=2) >= RIM_MIN_PX))
 
 
 def _stack_level(c: _Candidate, size: str, supports: list[_Candidate], config: DetectionConfig
@@ -342,7 +385,7 @@ def _stack_level(c: _Candidate, size: str, supports: list[_Candidate], config: D
     if size == "large":
         options = [(round((z - config.large_mm) / config.large_mm), 0, None)]
     else:
-        drops = {c.rim_drop} if c.rim_drop is not None else set()
+        drops = set(c.rim_drops)
         for s in supports:
             k = round((z - s.face.z) / config.small_mm)
             if k >= 1 and abs(z - s.face.z - k * config.small_mm) < 5.0:
@@ -366,8 +409,7 @@ def _kind(c: _Candidate, config: DetectionConfig) -> str:
     """``cube`` or a distractor kind from the face's shape and surroundings."""
     face = c.face
     aspect = face.length / max(face.width, 1e-6)
-    crown = face.z < LOW_TOP_RATIO * face.width and face.length < config.large_mm + 2 * config.size_tolerance_mm
-    if c.sloped or crown:
+    if c.rounded:
         return "semicircle"
     if face.fill < config.min_fill:
         return "triangle"
@@ -384,7 +426,7 @@ def _kind(c: _Candidate, config: DetectionConfig) -> str:
 def _classify(candidates: list[_Candidate], config: DetectionConfig) -> Detections:
     """Blocks and distractors from the measured faces (faces under higher ones and clipped faces dropped)."""
     blocks, distractors = [], []
-    supports = {id(c): [s for s in candidates if _supports(s.face, c.face, config)] for c in candidates}
+    supports = {id(c): [s for s in candidates if _supports(s.face, c.face, config, c.rounded)] for c in candidates}
     for c in candidates:
         face = c.face
         if any(c in supports[id(o)] for o in candidates):
@@ -406,16 +448,21 @@ def _classify(candidates: list[_Candidate], config: DetectionConfig) -> Detectio
         else:
             kind = "other" if kind == "cube" else kind
             outline = tuple((float(p[0]), float(p[1])) for p in face.outline[:: max(1, len(face.outline) // 32)])
-            distractors.append(Distractor(kind, x, y, face.z, round(c.color_confidence, 3), c.color, outline))
+            if kind == "semicircle" and c.body_centre is not None:
+                x, y = (float(v) for v in c.body_centre)
+            along = face.long_axis
+            yaw = math.degrees(math.atan2(along[1], along[0]))
+            yaw = yaw - 180.0 if yaw > 90.0 else yaw + 180.0 if yaw <= -90.0 else yaw
+            distractors.append(Distractor(kind, x, y, face.z, round(c.color_confidence, 3), c.color, outline, yaw))
     blocks.sort(key=lambda b: (b.x, b.y))
     distractors.sort(key=lambda d: (d.x, d.y))
     return Detections(tuple(blocks), tuple(distractors))
 
 
-def _supports(lower: Face, upper: Face, config: DetectionConfig) -> bool:
+def _supports(lower: Face, upper: Face, config: DetectionConfig, rounded: bool = False) -> bool:
     """True when ``upper`` stands on ``lower``: it is higher, and its centre lies within ``lower``'s rectangle
     grown by 5 mm or ``lower`` lies wholly within a rim's width around it (the visible rim of a block under a
-    smaller one)."""
+    smaller one; for a ``rounded`` upper face, a semicircle's, the ends of the arch under it)."""
     dx, dy = float(upper.centre[0] - lower.centre[0]), float(upper.centre[1] - lower.centre[1])
     if upper.z <= lower.z + 5.0 or math.hypot(dx, dy) > lower.length + upper.length:
         return False
@@ -425,5 +472,5 @@ def _supports(lower: Face, upper: Face, config: DetectionConfig) -> bool:
         return True
     b = upper.yaw
     around = (lower.outline - upper.centre) @ np.array([[math.cos(b), -math.sin(b)], [math.sin(b), math.cos(b)]])
-    rim = (config.large_mm - config.small_mm) / 2.0 + 4.0
+    rim = ARCH_ENDS_MM if rounded else (config.large_mm - config.small_mm) / 2.0 + 4.0
     return bool(np.all(np.abs(around) <= upper.extent / 2.0 + rim))

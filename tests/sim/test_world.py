@@ -262,6 +262,26 @@ def test_an_arch_released_over_a_semicircle_forms_a_rectangle(rig):
     assert world.get(1).top == pytest.approx(38.0)
 
 
+@pytest.mark.parametrize(("offset", "turn_deg", "seated"), [(6.0, 0.0, True), (-5.0, 8.0, True), (12.0, 0.0, False)])
+def test_an_arch_let_down_near_a_semicircle_slides_onto_it_centred(rig, offset, turn_deg, seated):
+    """Off centre across the span by up to SEAT_MM and turned by up to SEAT_YAW the arch's legs slide down the
+    curve; further off it lands on the semicircle's ridge and topples."""
+    semi = cube(2, 150, 250, kind="semicircle", color="red", yaw=math.pi / 2)
+    arch = cube(1, 0, 250, kind="arch", color="orange", yaw=math.pi / 2 + math.radians(turn_deg))
+    world, drv, _ = rig(arch, semi)
+    pick(drv, 0, 250, arch.top, depth=8.0)
+    drv.to(150, 250 + offset, 120, steps=20)
+    drv.to(150, 250 + offset, 38 - 8 + 3, steps=20)
+    drv.open()
+    landed = world.get(1)
+    assert ("seat" in kinds(world)) is seated
+    if seated:
+        assert landed.bottom == pytest.approx(0.0) and landed.y == pytest.approx(250.0)
+        assert math.sin(landed.yaw - semi.yaw) == pytest.approx(0.0, abs=1e-9)
+    else:
+        assert landed.bottom > 1.0 or not landed.upright
+
+
 @pytest.mark.parametrize(("offset", "toppled"), [(0.0, False), (8.0, True)])
 def test_a_block_on_a_semicircle_stays_only_on_its_ridge(rig, offset, toppled):
     world, drv, _ = rig(cube(1, 0, 250, size="small"), cube(2, 150, 250, kind="semicircle"))

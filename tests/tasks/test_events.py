@@ -1,10 +1,9 @@
 """Every event at every level on one seed, on the simulated workcell with the realistic arm errors, scored
 from the world's ground truth; and the ``armlab event`` command's JSON.
 
-Two levels cannot reach the official maximum: Stack 'em high L3 builds the small rainbow stack but not the
-arch and semicircle rectangle (its 100 points), and To the sky stops short of the arm's kinematic limit (the
-camera does not confirm a twelfth block, and on a tall tower the routine stops at the first placement that goes
-wrong); for those the test asks for what the station does build on any seed.
+To the sky cannot reach the official maximum: it stops short of the arm's kinematic limit (the camera does not
+confirm a twelfth block, and on a tall tower the routine stops at the first placement that goes wrong); for it
+the test asks for what the station does build on any seed.
 """
 
 import json
@@ -17,7 +16,7 @@ from armlab.tasks.event_command import run_event
 from armlab.tasks.events import EVENTS
 
 CASES = [(name, level) for name, event in EVENTS.items() for level in event.levels]
-EXPECTED = {("stack_em_high", 3): scoring.stack_points(6) + 40, ("to_the_sky", 1): scoring.stack_points(6)}
+EXPECTED = {("to_the_sky", 1): scoring.stack_points(6)}
 """Points asked for where the station does not reach the maximum."""
 
 

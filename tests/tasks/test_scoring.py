@@ -1,5 +1,7 @@
 """Official points from world ground truth, on hand-built final layouts."""
 
+import math
+
 from armlab.hardware.sim.world import SimObject, default_dims
 from armlab.tasks import scoring
 from armlab.tasks.events import EVENTS, score, tower_limit
@@ -54,3 +56,27 @@ def test_to_the_sky_is_scored_against_the_kinematic_limit():
     result = score("to_the_sky", 1, tower(["red"] * limit, 0, 200), 500.0)
     assert result.full and result.max_points == scoring.stack_points(limit)
     assert set(EVENTS) == {"pick_n_sort", "sort_n_stack", "pick_n_stack", "line_em_up", "stack_em_high", "to_the_sky"}
+
+
+def rectangle(colors, x, y, yaw=0.3, arch_offset=0.0, first=20):
+    """Semicircle, arch over it, semicircle on the arch, … at (x, y); arches shifted across their span."""
+    pieces = []
+    for i, color in enumerate(colors):
+        kind = "semicircle" if i % 2 == 0 else "arch"
+        shift = arch_offset if kind == "arch" else 0.0
+        pieces.append(SimObject(first + i, kind, color, "large", x + shift * math.cos(yaw), y + shift * math.sin(yaw),
+                                38.0 * (i // 2), yaw, default_dims(kind)))
+    return pieces
+
+
+def test_stack_em_high_level_3_adds_100_for_the_rainbow_rectangle_of_arches_and_semicircles():
+    colors = ["red", "orange", "yellow", "green", "blue", "purple"]
+    small = tower(colors, -150, 230, size="small")
+    assert scoring.rectangle_height(rectangle(colors, 150, 230)) == 6
+    result = score("stack_em_high", 3, small + rectangle(colors, 150, 230), 300.0)
+    assert (result.points, result.max_points) == (350, 350)
+    swapped = rectangle(["orange", "red", *colors[2:]], 150, 230)
+    assert scoring.rectangle_height(swapped) == 1
+    assert score("stack_em_high", 3, small + swapped, 300.0).points == 250
+    assert scoring.rectangle_height(rectangle(colors, 150, 230, arch_offset=15.0)) == 1, "an arch beside it"
+    assert scoring.rectangle_height(rectangle(colors[:4], 150, 230)) == 4

@@ -233,3 +233,24 @@ def test_bad_input_gives_clear_errors(calibration_for):
     small = replace(frame, color=frame.color[::2, ::2], depth=frame.depth[::2, ::2])
     with pytest.raises(CalibrationError, match="1280×720"):
         detect_blocks(small, calibration_for(None))
+
+
+@pytest.mark.parametrize("pieces", range(1, 7))
+def test_each_stage_of_an_arch_and_semicircle_rectangle_shows_its_top_piece(calibration_for, pieces):
+    """Semicircle, arch over it, semicircle on the arch, …: one distractor, the top piece, with its centre
+    (a semicircle's from its whole body) within 2.5 mm, its top within 4 mm (a crown reads a little low) and its
+    axis within 3°: the ridge of a semicircle, the span of an arch."""
+    colors = ["red", "orange", "yellow", "green", "blue", "purple"]
+    for x, y, yaw in ((-150.0, 230.0, 0.4), (150.0, 230.0, 1.9)):
+        objects = [SimObject(i + 1, "semicircle" if i % 2 == 0 else "arch", colors[i], "large", x, y, 38.0 * (i // 2),
+                             yaw, default_dims("semicircle" if i % 2 == 0 else "arch")) for i in range(pieces)]
+        frame, _ = simulated_frame(objects, camera_seed=21, **DEPTH_ERRORS)
+        detections = detect_blocks(frame, calibration_for(21))
+        top = objects[-1]
+        assert not detections.blocks
+        assert [(d.kind, d.color) for d in detections.distractors] == [(top.kind, top.color)]
+        seen = detections.distractors[0]
+        assert math.hypot(seen.x - x, seen.y - y) < 2.5
+        assert abs(seen.z - top.top) < 4.0
+        axis = math.degrees(yaw) + (90.0 if top.kind == "semicircle" else 0.0)
+        assert abs((seen.yaw_deg - axis + 90.0) % 180.0 - 90.0) < 3.0

@@ -29,7 +29,9 @@ supports things and is collided with, but never grasped nor pushed.
 - Opening past the width releases it (stall limit None, set again while the tip stays between its faces): it
   drops onto the board or the highest top below its footprint, keeping x, y and yaw. If its centre of mass is
   outside the hull of its contact areas it topples over that edge and lies on its side beside the support.
-  A semicircle's round top only carries along its ridge; an arch passes over what fits in its cut-out.
+  A semicircle's round top only carries along its ridge; an arch passes over what fits in its cut-out, and an
+  arch let down over a semicircle it is nearly aligned with slides down the curve onto it, centred (``SEAT_MM``,
+  ``SEAT_YAW``).
 - A finger or the palm entering an object it is not holding is a collision (one event per contact): the object,
   with what rests on it, is pushed horizontally the shortest way out; anything left unsupported falls.
 
@@ -72,6 +74,10 @@ KINDS = ("cube", "cylinder", "triangle", "arch", "semicircle", "pedestal")
 SIZES = ("large", "small")
 ARCH_CUT_RATIO = 44.0 / 64.0
 """Diameter of an arch's cut-out as a fraction of its width (it takes a semicircle of the same size class)."""
+SEAT_MM = 8.0
+"""An arch let down over a semicircle up to this far off its centre across the span (mm) seats on it, centred."""
+SEAT_YAW = math.radians(10.0)
+"""... and turned up to this much (rad) from the semicircle's axis."""
 WOOD_DENSITY = 0.7e-3
 """Block density (g/mm³), for the payload the arm carries."""
 
@@ -674,7 +680,10 @@ class World:
     # grasping
 
     def _approach(self, T: np.ndarray, opening: float, now: float) -> None:
-        """Find what lies between the open fingers, stall the gripper on it, centre it and grasp it."""
+        """Find what lies between the open fingers, stall the gripper on it, centre it and grasp it. A tip sent
+        lower than the fingertips allow is where they rest on the board (the arm cannot push them further)."""
+        T = T.copy()
+        T[2, 3] = max(T[2, 3], -min(FINGER_SAMPLES_MM))
         tip, f = T[:3, 3], T[:3, 1]
         candidate = self._objects.get(self._candidate) if self._candidate is not None else None
         if candidate is None or not between_faces(candidate, tip):
@@ -781,7 +790,7 @@ class World:
         for other in self._objects.values():
             if other.id == obj.id or other.id in exclude or other.top > ceiling:
                 continue
-            if obj.kind == "arch" and obj.upright and _fits_under_arch(obj, other):
+            if obj.kind == "arch" and obj.upright and (_fits_under_arch(obj, other) or _seated(obj, other)):
                 continue
             if overlap_area(obj, other) > 1.0:
                 below.append(other)
@@ -794,7 +803,13 @@ class World:
         return self._supporters(obj, exclude)[0]
 
     def _drop(self, obj: SimObject, now: float, exclude: set[int] = frozenset()) -> SimObject:
-        """Let ``obj`` fall onto what is below it, then topple it if its centre of mass is not supported."""
+        """Let ``obj`` fall onto what is below it (an arch over a semicircle seating on it), then topple it if its
+        centre of mass is not supported."""
+        seat = next((s for o in self._objects.values() if o.id not in exclude and (s := _seated(obj, o))), None)
+        if seat is not None:
+            off = math.hypot(seat.x - obj.x, seat.y - obj.y)
+            obj = seat
+            self._log(now, "seat", obj.id, f"centred at ({obj.x:.0f}, {obj.y:.0f}) mm from {off:.1f} mm off")
         level, supporters = self._supporters(obj, exclude | {obj.id})
         fall = obj.bottom - level
         landed = replace(obj, z=obj.z - fall)
@@ -911,3 +926,21 @@ def _fits_under_arch(arch: SimObject, other: SimObject) -> bool:
     c, s = math.cos(arch.yaw), math.sin(arch.yaw)
     local_x = (other.footprint - (arch.x, arch.y)) @ np.array([c, s])
     return bool(np.all(np.abs(local_x) <= r + 1.0)) and other.top - arch.bottom <= r + 1.0
+
+
+def _seated(arch: SimObject, other: SimObject) -> SimObject | None:
+    """``arch`` as it comes to rest over the semicircle ``other`` when let down over it up to ``SEAT_MM`` off
+    centre across the span and ``SEAT_YAW`` off its axis (its legs slide down the curve): centred across the
+    span and turned to the semicircle's axis. None when ``other`` is not such a semicircle."""
+    if not (arch.kind == "arch" and other.kind == "semicircle" and arch.upright and other.upright):
+        return None
+    turn = (other.yaw - arch.yaw + math.pi / 2.0) % math.pi - math.pi / 2.0
+    across = np.array([math.cos(other.yaw), math.sin(other.yaw)])
+    along = np.array([-across[1], across[0]])
+    offset = np.array([arch.x - other.x, arch.y - other.y])
+    r = ARCH_CUT_RATIO * arch.dims[0] / 2.0
+    if (abs(turn) > SEAT_YAW or abs(float(offset @ across)) > SEAT_MM or abs(float(offset @ along)) > arch.dims[1] / 2.0
+            or other.top - arch.bottom > r + 1.0):
+        return None
+    x, y = np.array([other.x, other.y]) + float(offset @ along) * along
+    return replace(arch, x=float(x), y=float(y), yaw=wrap_angle(arch.yaw + turn))
