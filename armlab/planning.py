@@ -16,6 +16,9 @@ Travel moves are checked against everything seen and go round a tall stack when 
 
 ``transfer`` adds recovery: a missed grasp or a dropped block is retried after looking again; a target taken by
 another block gets that block moved to a free spot first.
+
+Besides cubes the planner moves arches and semicircles (``piece``), held by their two ends (``Grip``). A block
+seen once and hidden later (a tall stack in front of it) stays in the scene where it was seen until it is picked.
 """
 
 from __future__ import annotations
@@ -60,29 +63,6 @@ RELEASE_MARGIN_MM = 8.0
 RELEASE_CLEARANCE_MM = 4.0
 """Gap left under a block when it is released (mm)."""
 
-
-@dataclass(frozen=True)
-class Grip:
-    """How a piece is held (mm): width between the fingers, height, how far below its top the tip goes to
-    grasp it, and the gap left under it when it is released."""
-
-    width: float
-    height: float
-    depth: float
-    clearance: float = RELEASE_CLEARANCE_MM
-
-
-PIECES = {"arch": Grip(38.0, 38.0, 6.0, 8.0), "semicircle": Grip(38.0, 22.0, 8.0, 8.0)}
-"""The large arch and semicircle, each held by its two ends. Both are held high and let go higher than a cube:
-the fingertips then stay above the semicircle under an arch, and above the arch under a semicircle, whose ends
-are flush with the fingers' (the arm's sag makes every grasp deeper than sent)."""
-
-
-def grip(kind: str, size: str) -> Grip:
-    """How a piece of ``kind`` (cube, arch, semicircle) and ``size`` is held."""
-    if kind == "cube":
-        return Grip(EDGE_MM[size], EDGE_MM[size], GRASP_DEPTH_MM[size])
-    return PIECES[kind]
 FRAME_TIMEOUT = 10.0
 """Longest wait (s) for a camera frame."""
 DETECT_TIMEOUT = 120.0
@@ -115,6 +95,30 @@ FOOTPRINT_MM = {"large": 28.0, "small": 20.0}
 """Radius (mm) of a circle around a block that keeps other blocks and fingers off it."""
 
 
+@dataclass(frozen=True)
+class Grip:
+    """How a piece is held (mm): width between the fingers, height, how far below its top the tip goes to
+    grasp it, and the gap left under it when it is released."""
+
+    width: float
+    height: float
+    depth: float
+    clearance: float = RELEASE_CLEARANCE_MM
+
+
+PIECES = {"arch": Grip(38.0, 38.0, 6.0, 8.0), "semicircle": Grip(38.0, 22.0, 8.0, 8.0)}
+"""The large arch and semicircle, each held by its two ends. Both are held high and let go higher than a cube:
+the fingertips then stay above the semicircle under an arch, and above the arch under a semicircle, whose ends
+are flush with the fingers' (the arm's sag makes every grasp deeper than sent)."""
+
+
+def grip(kind: str, size: str) -> Grip:
+    """How a piece of ``kind`` (cube, arch, semicircle) and ``size`` is held."""
+    if kind == "cube":
+        return Grip(EDGE_MM[size], EDGE_MM[size], GRASP_DEPTH_MM[size])
+    return PIECES[kind]
+
+
 class PlanningError(RoutineError):
     """A pick or place went wrong in a way a retry may fix; the message says what and where."""
 
@@ -140,7 +144,7 @@ class Settings:
 class Held:
     """The block in the gripper: colour, size, width between the fingers (mm), the tip's height above its
     bottom face (mm), and how it was grasped: where it was seen (x, y mm), where the tip was sent (x, y, z) and
-    the pad axis then (for the ``Correction``); its kind and height (mm)."""
+    the pad axis then (for the ``Correction``); and its kind (cube, arch, semicircle)."""
 
     color: str
     size: str
@@ -150,7 +154,6 @@ class Held:
     grasp: np.ndarray
     pad: np.ndarray
     kind: str = "cube"
-    height: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -214,7 +217,8 @@ def straight_approach(x: float, y: float, z: float, yaw: float, current, face_pe
 
 class Planner:
     """Pick and place for one station, keeping what the camera saw last (``scene``), the held block and the
-    learned ``correction``; ``reserved`` (x, y, radius mm) are spots ``free_spot`` never offers."""
+    learned ``correction``; ``reserved`` (x, y, radius mm) are spots ``free_spot`` never offers and a failed
+    move never takes its block back from."""
 
     def __init__(self, station, settings: Settings | None = None, correction: Correction | None = None):
         self.station = station
@@ -291,6 +295,10 @@ class Planner:
         if kind == "cube":
             return list(self.scene.blocks)
         return [piece(d) for d in self.scene.distractors if d.kind == kind]
+
+    def _reserved_at(self, x: float, y: float) -> bool:
+        """True when (x, y) mm lies in one of the ``reserved`` circles."""
+        return any(math.hypot(x - rx, y - ry) < r for rx, ry, r in self.reserved)
 
     def free_spot(self, size: str, candidates) -> tuple[float, float]:
         """The first of ``candidates`` (x, y mm) clear of everything seen and of the reserved spots."""
@@ -416,7 +424,7 @@ class Planner:
                               f"the fingers closed to {opening:.0f} mm, expected {edge:.0f} ± "
                               f"{GRASP_TOLERANCE_MM:.0f} mm")
         self.held = Held(block.color, block.size, edge, z - (block.z - height), np.array([block.x, block.y]),
-                         np.array([x, y, z]), pad_axis(fk_pox(path.poses[-1])), block.kind, height)
+                         np.array([x, y, z]), pad_axis(fk_pox(path.poses[-1])), block.kind)
         yield from self._retreat(path)
         return self.held
 
@@ -558,6 +566,9 @@ class Planner:
                          or self.find(block.color, block.size, (x, y), RELOCATE_MM, block.kind))
                 if found is None:
                     raise RoutineError(f"{error}; the block is no longer seen") from error
+                if self._reserved_at(found.x, found.y):
+                    raise RoutineError(f"{error}; it now lies at ({found.x:.0f}, {found.y:.0f}) mm, in a reserved "
+                                       "spot no block is taken from") from error
                 block = found
         raise RoutineError(f"gave up moving the {block.color} {block.size} block after {attempts} attempts: {last}")
 

@@ -36,20 +36,28 @@ def obstruction(q_from, q_to, things, hanging_mm: float = 0.0):
     """The first of ``things`` (anything with x, y and top z, mm) that the tip, with ``hanging_mm`` of block
     below it, would hit on the joint-space move from ``q_from`` to ``q_to`` (rad); None when the way is clear.
     What the tip starts beside (within ``PASS_BY_MM`` + ``BESIDE_MARGIN_MM``), or ends below the top of within
-    twice ``PASS_BY_MM``, does not count: it is moving away from it, or going down beside it anyway."""
+    twice ``PASS_BY_MM``, counts only where the move comes ``BESIDE_MARGIN_MM`` closer to it than that: moving
+    away from it, or going down beside it, is allowed; sweeping into it is not."""
 
-    def hits(tip, thing, reach: float = PASS_BY_MM) -> bool:
-        return (math.hypot(tip[0] - thing.x, tip[1] - thing.y) < reach
-                and tip[2] - hanging_mm < thing.z + PASS_OVER_MM)
+    def below_top(tip, thing) -> bool:
+        return tip[2] - hanging_mm < thing.z + PASS_OVER_MM
+
+    def distance(tip, thing) -> float:
+        return math.hypot(tip[0] - thing.x, tip[1] - thing.y)
 
     q_from, q_to = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
     start, end = fk_pox(q_from)[:3, 3], fk_pox(q_to)[:3, 3]
-    ahead = [t for t in things if not hits(start, t, PASS_BY_MM + BESIDE_MARGIN_MM)
-             and not hits(end, t, 2.0 * PASS_BY_MM)]
+    reach = {}
+    for thing in things:
+        reach[id(thing)] = PASS_BY_MM
+        if below_top(start, thing) and distance(start, thing) < PASS_BY_MM + BESIDE_MARGIN_MM:
+            reach[id(thing)] = min(reach[id(thing)], distance(start, thing) - BESIDE_MARGIN_MM)
+        if below_top(end, thing) and distance(end, thing) < 2.0 * PASS_BY_MM:
+            reach[id(thing)] = min(reach[id(thing)], distance(end, thing) - BESIDE_MARGIN_MM)
     for s in np.linspace(0.0, 1.0, WAY_SAMPLES)[1:-1]:
         tip = fk_pox(q_from + s * (q_to - q_from))[:3, 3]
-        for thing in ahead:
-            if hits(tip, thing):
+        for thing in things:
+            if below_top(tip, thing) and distance(tip, thing) < reach[id(thing)]:
                 return thing
     return None
 

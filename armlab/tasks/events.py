@@ -170,9 +170,10 @@ def stack_em_high(station, level: int) -> Routine:
 
 
 def _usable(planner: Planner, tower, blocked) -> list:
-    """Large blocks seen off the tower and not at one of the ``blocked`` spots (x, y mm) the tower cuts off."""
+    """Large blocks seen clear of the tower (``TOWER_CLEARANCE_MM``: fingers taking them would knock it) and
+    not at one of the ``blocked`` spots (x, y mm) the tower cuts off."""
     return [b for b in planner.scene.blocks if b.size == "large"
-            and math.hypot(b.x - tower[0], b.y - tower[1]) > 40
+            and math.hypot(b.x - tower[0], b.y - tower[1]) > TOWER_CLEARANCE_MM
             and all(math.hypot(b.x - x, b.y - y) > 20 for x, y in blocked)]
 
 

@@ -175,7 +175,8 @@ def detect_blocks(frame, calibration: Calibration | None, config: DetectionConfi
                             "their height")
     to_mm = np.float32(frame.depth_scale * 1000.0)
     maps = world_maps(calibration)
-    roi = region_of_interest(calibration, config.board, frame.joints, frame.gripper_mm, config.arm_margin_mm)
+    roi = region_of_interest(calibration, config.board, frame.joints, frame.gripper_mm, config.arm_margin_mm,
+                             raw * to_mm)
     coarse_raw = raw[::2, ::2]
     coarse = maps.coarse_height(coarse_raw.astype(np.float32) * to_mm)
     standing = cv2.bitwise_and(cv2.compare(coarse, config.min_height_mm, cv2.CMP_GT), roi[::2, ::2])

@@ -2,9 +2,9 @@
 
 The board mask covers the board rectangle projected through the calibration at z = 0 and at the height of the
 tallest tower (a tower's top near the board's edge appears beyond the board's own outline), cached per
-calibration. The
-arm's silhouette is its volume (``arm_shape.arm_solids`` at the frame's joint angles), each solid grown by a
-margin and projected; an occluded block is left out rather than half seen.
+calibration. The arm's silhouette is its volume (``arm_shape.arm_solids`` at the frame's joint angles), each
+solid grown by a margin and projected; an occluded block is left out rather than half seen. What the depth
+shows nearer the camera than the arm (a tall tower's top in front of it) is kept.
 """
 
 from __future__ import annotations
@@ -22,6 +22,8 @@ from armlab.vision.calibration import Calibration
 CYLINDER_SIDES = 16
 MAX_HEIGHT_MM = 250.0
 """Tallest thing looked for on the board (a six-block tower is 228 mm)."""
+IN_FRONT_MM = 30.0
+"""How much nearer the camera than the arm (mm of depth) a pixel must be seen to be in front of it."""
 CACHE_SIZE = 4
 _BOARD_CACHE: OrderedDict[bytes, np.ndarray] = OrderedDict()
 _LOCK = threading.Lock()
@@ -69,34 +71,52 @@ def _solid_points(solid, margin_mm: float) -> np.ndarray:
     return local @ solid.pose[:3, :3].T + solid.pose[:3, 3]
 
 
-def arm_mask(cal: Calibration, joints, gripper_mm: float | None, margin_mm: float) -> np.ndarray:
-    """Pixels the arm covers at ``joints`` (5, rad), every solid grown by ``margin_mm``."""
+def arm_depth(cal: Calibration, joints, gripper_mm: float | None, margin_mm: float) -> np.ndarray:
+    """Camera depth (mm, float32) of the arm over each pixel it covers, inf elsewhere: every solid grown by
+    ``margin_mm``, its silhouette at the depth of its point nearest the camera."""
     solids = arm_solids(np.asarray(joints, float), 30.0 if gripper_mm is None else float(gripper_mm))
-    points = [_solid_points(s, margin_mm) for s in solids]
-    pixels = cal.world_to_pixel(np.vstack(points))
-    mask = np.zeros((cal.height, cal.width), np.uint8)
-    start = 0
-    for p in points:
-        hull = cv2.convexHull(np.round(pixels[start : start + len(p)]).astype(np.int32))
-        cv2.fillConvexPoly(mask, hull, 255)
-        start += len(p)
-    return mask
+    depth = np.full((cal.height, cal.width), np.inf, np.float32)
+    for solid in solids:
+        points = _solid_points(solid, margin_mm)
+        pixels = np.round(cal.world_to_pixel(points)).astype(np.int32)
+        near = float(np.min(points @ cal.T_camera_world[2, :3] + cal.T_camera_world[2, 3]))
+        x, y, w, h = cv2.boundingRect(pixels)
+        x0, y0, x1, y1 = max(x, 0), max(y, 0), min(x + w, cal.width), min(y + h, cal.height)
+        if x1 <= x0 or y1 <= y0:
+            continue
+        inside = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        cv2.fillConvexPoly(inside, cv2.convexHull(pixels - (x0, y0)), 1)
+        window = depth[y0:y1, x0:x1]
+        np.minimum(window, np.where(inside > 0, np.float32(near), np.float32(np.inf)), out=window)
+    return depth
 
 
-_last_region: tuple = (None, None)
+def arm_mask(cal: Calibration, joints, gripper_mm: float | None, margin_mm: float) -> np.ndarray:
+    """Pixels the arm covers at ``joints`` (5, rad), every solid grown by ``margin_mm`` (uint8 255/0)."""
+    return np.where(np.isfinite(arm_depth(cal, joints, gripper_mm, margin_mm)), 255, 0).astype(np.uint8)
 
 
-def region_of_interest(cal: Calibration, board: BoardLayout, joints, gripper_mm, margin_mm: float) -> np.ndarray:
+_last_region: tuple = (None, None, None)
+
+
+def region_of_interest(cal: Calibration, board: BoardLayout, joints, gripper_mm, margin_mm: float,
+                       depth_mm: np.ndarray | None = None) -> np.ndarray:
     """The board minus the arm (read-only; without joint angles the arm cannot be placed and nothing is cut
-    out). The last result is kept: a still arm costs nothing."""
+    out). With the frame's depth (mm, raw image), pixels seen nearer the camera than the arm there by
+    ``IN_FRONT_MM`` are kept: a tall tower's top in front of the arm. The arm's part is kept for the last joint
+    angles: a still arm costs nothing."""
     board_pixels = board_mask(cal, board)
     if joints is None:
         return board_pixels
     global _last_region
     key = (_board_key(cal, board, MAX_HEIGHT_MM), np.asarray(joints, float).tobytes(), gripper_mm, margin_mm)
-    last_key, region = _last_region
+    last_key, region, arm = _last_region
     if last_key != key:
-        region = cv2.bitwise_and(board_pixels, cv2.bitwise_not(arm_mask(cal, joints, gripper_mm, margin_mm)))
+        arm = arm_depth(cal, joints, gripper_mm, margin_mm)
+        region = np.where(np.isfinite(arm), 0, board_pixels).astype(np.uint8)
         region.setflags(write=False)
-        _last_region = (key, region)
-    return region
+        _last_region = (key, region, arm)
+    if depth_mm is None:
+        return region
+    front = (depth_mm > 0) & (depth_mm < arm - IN_FRONT_MM) & (board_pixels > 0)
+    return np.where(front, np.uint8(255), region) if front.any() else region

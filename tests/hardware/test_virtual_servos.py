@@ -34,6 +34,7 @@ from armlab.hardware.dynamixel import SDK_LATENCY_MS
 from armlab.hardware.sim import profile
 from armlab.hardware.sim.protocol2 import PacketParser, build_packet, build_status, crc16, stuff, unstuff
 from armlab.hardware.sim.servos import SHADOW_MECHANICAL_OFFSET, rx200_chain
+from armlab.kinematics.gripper import CLOSED_ANGLE, OPEN_ANGLE, opening_from_angle
 
 SPEED = 20.0
 PATIENT_LATENCY_MS = 100.0
@@ -460,6 +461,20 @@ def test_gripper_pwm_moves_with_goal_pwm_and_stalls_on_a_block(chain, bus, clock
     assert write(bus, 7, 64, 1, 1) == 0 and write(bus, 7, 100, 2, 885) == 0
     clock.sleep(2.0)
     assert read(bus, 7, 132, 4) == 2600  # clamped by Max Position Limit
+
+
+def test_the_gripper_fingers_stop_at_the_ends_of_their_rails(chain, bus, clock):
+    """Driven on past fully open the linkage would close the fingers again (the opening peaks at 90° of horn);
+    the fingers' rails stop it at 54 mm open and 10 mm closed, as a stall the driver sees."""
+    gripper = chain.servo(7)
+    assert write(bus, 7, 11, 1, 16) == 0 and write(bus, 7, 64, 1, 1) == 0
+    for pwm, angle in ((885, OPEN_ANGLE), (-885, CLOSED_ANGLE)):
+        assert write(bus, 7, 100, 2, pwm) == 0
+        clock.sleep(3.0)
+        assert gripper.joint_angle() == pytest.approx(angle, abs=0.002)
+        assert read(bus, 7, 128, 4) == 0  # standing still against the stop
+    assert opening_from_angle(OPEN_ANGLE) == pytest.approx(54.0)
+    assert opening_from_angle(CLOSED_ANGLE) == pytest.approx(10.0)
 
 
 def test_hand_guiding_only_with_torque_off(chain, bus):

@@ -60,3 +60,13 @@ def test_rising_first_clears_a_stack_beside_a_low_start():
     assert len(route) == 3
     assert fk_pox(route[1])[2, 3] == pytest.approx(250.0, abs=1.0)
     assert all(obstruction(a, b, [stack], hanging_mm=24.0) is None for a, b in pairwise(route))
+
+
+def test_a_move_from_beside_a_tower_may_leave_it_but_not_sweep_into_it():
+    """Starting 57 mm from a tall tower, below its top: moving away is allowed; the joint-space move up to a
+    tilted pose over the tower swings the tip (and the block it holds) through the tower's top blocks."""
+    tower = Thing(0.0, 200.0, 342.0)
+    start = solve_ik((45.0, 235.0, 237.0), math.pi / 2).best
+    assert obstruction(start, solve_ik((120.0, 240.0, 200.0), math.pi / 2).best, [tower]) is None
+    over = solve_ik((0.0, 174.0, 398.0), math.radians(38.0)).best
+    assert obstruction(start, over, [tower], hanging_mm=24.0) == tower

@@ -17,6 +17,7 @@ from armlab.hardware.sim.render import LABEL_ARM, LABEL_OBJECT, CameraModel, Ren
 from armlab.hardware.sim.scenes import SCENES, checkpoint_stacks, make_scene
 from armlab.hardware.sim.world import BOARD_TAGS, SimObject, World, default_dims, elevated_tags
 from armlab.kinematics.transforms import invert
+from armlab.planning import LOOK
 from armlab.vision.block_drawing import draw_detections
 from armlab.vision.block_scoring import column_tops, match_blocks
 from armlab.vision.block_tracker import BlockTracker
@@ -254,3 +255,16 @@ def test_each_stage_of_an_arch_and_semicircle_rectangle_shows_its_top_piece(cali
         assert abs(seen.z - top.top) < 4.0
         axis = math.degrees(yaw) + (90.0 if top.kind == "semicircle" else 0.0)
         assert abs((seen.yaw_deg - axis + 90.0) % 180.0 - 90.0) < 3.0
+
+
+@pytest.mark.parametrize("camera_seed", [1, 3])
+def test_a_tower_top_in_front_of_the_arm_is_seen(tag_detector, camera_seed):
+    """From the look pose the arm's silhouette covers the top of a 12-block tower at (0, 203) for these camera
+    poses; the top is nearer the camera than the arm, so it is still found, at its level."""
+    frame, _ = simulated_frame(camera_seed=camera_seed, **DEPTH_ERRORS)
+    cal = calibrate(frame, detector=tag_detector)
+    objects = [_cube(i + 1, ("red", "blue", "green")[i % 3], "large", 0.0, 203.0, 38.0 * i) for i in range(12)]
+    frame, _ = simulated_frame(objects, camera_seed=camera_seed, joints=LOOK, gripper_mm=40.0, **DEPTH_ERRORS)
+    detections = detect_blocks(frame, cal)
+    assert [(b.color, b.size, b.stack_level) for b in detections.blocks] == [("green", "large", 11)]
+    assert math.hypot(detections.blocks[0].x, detections.blocks[0].y - 203.0) < 3.0

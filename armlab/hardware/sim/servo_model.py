@@ -116,6 +116,7 @@ class VirtualServo:
         self._temperature = AMBIENT_C
         self._profile = Profile(0.0, 0.0, [], STEP)
         self._stall_present: float | None = None
+        self._travel: tuple[float, float] | None = None
         self._coupled: list[tuple[VirtualServo, float]] = []
         self._registered: tuple[int, bytes] | None = None
         self._responsive = True
@@ -174,6 +175,14 @@ class VirtualServo:
             self._update()
             self._stall_present = (
                 None if lower_angle_rad is None else POSITION_CENTRE + lower_angle_rad / POSITION_RAD_PER_COUNT)
+
+    def set_travel(self, lower_angle_rad: float, upper_angle_rad: float) -> None:
+        """Mechanical end stops (joint_angle frame, rad) of what the servo drives, e.g. the gripper fingers'
+        rails: the servo cannot turn beyond them, whatever its goal or position limits."""
+        with self._lock:
+            self._update()
+            self._travel = (POSITION_CENTRE + lower_angle_rad / POSITION_RAD_PER_COUNT,
+                            POSITION_CENTRE + upper_angle_rad / POSITION_RAD_PER_COUNT)
 
     def inject_hardware_error(self, bits: int) -> None:
         """Latch Hardware Error Status bits (e.g. 0x20 overload) until reboot; status packets carry Alert.
@@ -434,6 +443,8 @@ class VirtualServo:
             hit = ""
         if self._stall_present is not None and present < self._stall_present:
             return self._stall_present, "obstacle"
+        if self._travel is not None and not self._travel[0] <= present <= self._travel[1]:
+            return min(max(present, self._travel[0]), self._travel[1]), "obstacle"
         return present, hit
 
     def _update(self) -> None:

@@ -363,7 +363,8 @@ def rx200_chain(clock: Clock, models: dict[int, int] | None = None) -> VirtualSe
     ``models`` overrides the model number per ID, e.g. ``{5: XM430_W350}`` for a lab arm with an XM430 wrist.
     EEPROM holds the model defaults except Drive Mode, which is already reverse (1) on IDs 3, 4 and 5 as the
     Interbotix configuration leaves it (EEPROM keeps it across power cycles); so IDs 1, 2, 4, 5, 6 read the
-    sleep pose [0, −1.80, 1.55, 0.8, 0] rad from the start and the gripper reads half open. The shadow mirrors
+    sleep pose [0, −1.80, 1.55, 0.8, 0] rad from the start and the gripper reads half open; its fingers stop at
+    the ends of their rails (10–54 mm between the pads). The shadow mirrors
     the shoulder with a ``SHADOW_MECHANICAL_OFFSET``-count error, so with Drive Mode 1 and Homing Offset 0 it
     reads the shoulder minus that offset, and start-up shadow calibration finds Homing Offset = −offset.
     """
@@ -379,4 +380,5 @@ def rx200_chain(clock: Clock, models: dict[int, int] | None = None) -> VirtualSe
         if servo.id in _REVERSED_BY_INTERBOTIX:
             servo.write(DRIVE_MODE_ADDRESS, bytes([1]))
     couple_mirrored(servos[1], servos[2], mirror_total)
+    servos[-1].set_travel(CLOSED_ANGLE, OPEN_ANGLE)  # the fingers' rails end there
     return VirtualServoChain(servos, clock)
