@@ -632,7 +632,8 @@ def test_temperature_rises_slowly_while_the_gripper_squeezes():
         bus = (port, PacketHandler(2.0))
         gripper = chain.servo(7)
         gripper.set_stall_limit(gripper.joint_angle())
-        assert write(bus, 7, 11, 1, 16) == 0 and write(bus, 7, 64, 1, 1) == 0
+        assert write(bus, 7, 11, 1, 16) == 0 and write(bus, 7, 100, 2, 0) == 0  # PWM mode sets Goal PWM 885
+        assert write(bus, 7, 64, 1, 1) == 0
         start = read(bus, 7, 146, 1)
         began = clock.now()
         assert write(bus, 7, 100, 2, -885) == 0

@@ -1,9 +1,6 @@
 """Every event at every level on one seed, on the simulated workcell with the realistic arm errors, scored
-from the world's ground truth; and the ``armlab event`` command's JSON.
-
-To the sky cannot reach the official maximum: it stops short of the arm's kinematic limit (the camera does not
-confirm a twelfth block, and on a tall tower the routine stops at the first placement that goes wrong); for it
-the test asks for what the station does build on any seed.
+from the world's ground truth (full points inside the time limit; To the sky's maximum is the arm's kinematic
+limit); and the ``armlab event`` command's JSON.
 """
 
 import json
@@ -11,13 +8,10 @@ import json
 import pytest
 
 from armlab.app import main
-from armlab.tasks import scoring
 from armlab.tasks.event_command import run_event
 from armlab.tasks.events import EVENTS
 
 CASES = [(name, level) for name, event in EVENTS.items() for level in event.levels]
-EXPECTED = {("to_the_sky", 1): scoring.stack_points(6)}
-"""Points asked for where the station does not reach the maximum."""
 
 
 @pytest.mark.parametrize(("name", "level"), CASES)
@@ -25,7 +19,7 @@ def test_event_level_scores_full_points_in_time(name, level, speed):
     result = run_event(name, level, seed=0, speed=speed)
     why = f"{result['failure']} {result['status']} {result['details']}"
     assert not result["failure"], why
-    assert result["score"] >= EXPECTED.get((name, level), result["max_score"]), why
+    assert result["score"] == result["max_score"], why
     assert result["time_s"] <= result["time_limit_s"], why
 
 

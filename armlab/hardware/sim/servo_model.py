@@ -180,7 +180,6 @@ class VirtualServo:
         """Mechanical end stops (joint_angle frame, rad) of what the servo drives, e.g. the gripper fingers'
         rails: the servo cannot turn beyond them, whatever its goal or position limits."""
         with self._lock:
-            self._update()
             self._travel = (POSITION_CENTRE + lower_angle_rad / POSITION_RAD_PER_COUNT,
                             POSITION_CENTRE + upper_angle_rad / POSITION_RAD_PER_COUNT)
 
