@@ -49,6 +49,8 @@ RING_KERNEL = np.ones((2 * RING_PX + 1, 2 * RING_PX + 1), np.uint8)
 ROUNDED_DROP_MM = 2.0
 """A face whose flat interior falls away by more than this (mm, outer thirds against the middle third) is a
 semicircle's rounded crown (measured 3.5–6.5 mm; a flat top < 1 mm)."""
+CROWN_SAMPLES = 200
+"""Pixels of a face's interior sampled to measure how rounded it is."""
 ROUND_BODY_DROP_MM = 9.0
 """Points up to this far below a rounded crown, just outside it, are its body's upper half (a semicircle is 22 mm
 high); a support under it lies lower."""
@@ -176,7 +178,7 @@ def detect_blocks(frame, calibration: Calibration | None, config: DetectionConfi
     to_mm = np.float32(frame.depth_scale * 1000.0)
     maps = world_maps(calibration)
     roi = region_of_interest(calibration, config.board, frame.joints, frame.gripper_mm, config.arm_margin_mm,
-                             raw * to_mm)
+                             raw, float(to_mm))
     coarse_raw = raw[::2, ::2]
     coarse = maps.coarse_height(coarse_raw.astype(np.float32) * to_mm)
     standing = cv2.bitwise_and(cv2.compare(coarse, config.min_height_mm, cv2.CMP_GT), roi[::2, ::2])
@@ -307,7 +309,7 @@ def _candidate(face: Face, crop: _Crop, valid, maps: WorldMaps, bgr, color_label
     around it: for the body of a rounded top (a semicircle's), for a rim when it is a small block on others."""
     inner = face.core if np.count_nonzero(face.core) >= 10 else face.mask
     name, confidence = config.colors.classify(bgr[inner], color_labels[inner])
-    rounded = _crown_drop(face, crop, maps) > ROUNDED_DROP_MM
+    rounded = not _cube_like(face, config) and _crown_drop(face, crop, maps) > ROUNDED_DROP_MM
     mask = face.mask.view(np.uint8)
     rows, cols = np.flatnonzero(face.mask.any(axis=1)), np.flatnonzero(face.mask.any(axis=0))
     box = crop.inside[max(rows[0] - 2, 0) : rows[-1] + 3, max(cols[0] - 2, 0) : cols[-1] + 3]
@@ -331,12 +333,28 @@ def _candidate(face: Face, crop: _Crop, valid, maps: WorldMaps, bgr, color_label
     return _Candidate(face, name, confidence, rounded, rim, clipped, body)
 
 
+def _cube_like(face: Face, config: DetectionConfig) -> bool:
+    """True when the face is a block's square at a height a stack of blocks reaches (large blocks only under a
+    large one): a semicircle's crown never is (it stands 22 mm above a board or an arch, 38 mm multiples)."""
+    edge = (face.width + face.length) / 2.0
+    size = "large" if abs(edge - config.large_mm) < abs(edge - config.small_mm) else "small"
+    nominal = config.large_mm if size == "large" else config.small_mm
+    if face.length >= config.max_aspect * face.width or abs(edge - nominal) > config.size_tolerance_mm:
+        return False
+    below = face.z - nominal
+    smalls = range(0, 1 if size == "large" else 12)
+    return any(abs(below - k * config.large_mm - m * config.small_mm) <= config.stack_tolerance_mm
+               for k in range(12) for m in smalls)
+
+
 def _crown_drop(face: Face, crop: _Crop, maps: WorldMaps) -> float:
     """How much lower (mm, mean) the outer thirds of the face's flat interior lie than its middle third,
     across whichever of its axes they drop most: a few mm on a semicircle's rounded crown, ~0 on a flat top."""
     rows, cols = np.nonzero(face.core & (crop.depth > 0))
     if len(rows) < 30:
         return 0.0
+    step = max(1, len(rows) // CROWN_SAMPLES)
+    rows, cols = rows[::step], cols[::step]
     r0, c0 = crop.origin
     points = maps.points(crop.depth[rows, cols], rows + r0, cols + c0)
     a = face.yaw

@@ -96,27 +96,36 @@ def arm_mask(cal: Calibration, joints, gripper_mm: float | None, margin_mm: floa
     return np.where(np.isfinite(arm_depth(cal, joints, gripper_mm, margin_mm)), 255, 0).astype(np.uint8)
 
 
-_last_region: tuple = (None, None, None)
+_last_region: tuple = (None, None, None, None)
 
 
 def region_of_interest(cal: Calibration, board: BoardLayout, joints, gripper_mm, margin_mm: float,
-                       depth_mm: np.ndarray | None = None) -> np.ndarray:
+                       depth_raw: np.ndarray | None = None, depth_to_mm: float = 1.0) -> np.ndarray:
     """The board minus the arm (read-only; without joint angles the arm cannot be placed and nothing is cut
-    out). With the frame's depth (mm, raw image), pixels seen nearer the camera than the arm there by
-    ``IN_FRONT_MM`` are kept: a tall tower's top in front of the arm. The arm's part is kept for the last joint
-    angles: a still arm costs nothing."""
+    out). With the frame's raw depth (× ``depth_to_mm`` = mm), pixels seen nearer the camera than the arm
+    there by ``IN_FRONT_MM`` are kept: a tall tower's top in front of it. The arm's part is kept for the last
+    joint angles: a still arm costs nothing."""
     board_pixels = board_mask(cal, board)
     if joints is None:
         return board_pixels
     global _last_region
     key = (_board_key(cal, board, MAX_HEIGHT_MM), np.asarray(joints, float).tobytes(), gripper_mm, margin_mm)
-    last_key, region, arm = _last_region
+    last_key, region, arm, box = _last_region
     if last_key != key:
         arm = arm_depth(cal, joints, gripper_mm, margin_mm)
-        region = np.where(np.isfinite(arm), 0, board_pixels).astype(np.uint8)
+        covered = np.isfinite(arm)
+        region = np.where(covered, 0, board_pixels).astype(np.uint8)
         region.setflags(write=False)
-        _last_region = (key, region, arm)
-    if depth_mm is None:
+        box = cv2.boundingRect(covered.view(np.uint8))
+        _last_region = (key, region, arm, box)
+    x, y, w, h = box
+    if depth_raw is None or w == 0 or h == 0:
         return region
-    front = (depth_mm > 0) & (depth_mm < arm - IN_FRONT_MM) & (board_pixels > 0)
-    return np.where(front, np.uint8(255), region) if front.any() else region
+    window = (slice(y, y + h), slice(x, x + w))
+    depth = depth_raw[window].astype(np.float32) * np.float32(depth_to_mm)
+    front = (depth > 0) & (depth < arm[window] - IN_FRONT_MM) & (board_pixels[window] > 0)
+    if not front.any():
+        return region
+    kept = region.copy()
+    kept[window][front] = 255
+    return kept
