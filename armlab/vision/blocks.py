@@ -48,7 +48,9 @@ SQUARE_3, SQUARE_5 = np.ones((3, 3), np.uint8), np.ones((5, 5), np.uint8)
 RING_KERNEL = np.ones((2 * RING_PX + 1, 2 * RING_PX + 1), np.uint8)
 ROUNDED_DROP_MM = 2.0
 """A face whose flat interior falls away by more than this (mm, outer thirds against the middle third) is a
-semicircle's rounded crown (measured 3.5–6.5 mm; a flat top < 1 mm)."""
+semicircle's rounded crown (measured 3–6.5 mm; a flat top < 1 mm)."""
+MAX_STACK = 16
+"""Most blocks a stack is looked for with."""
 CROWN_SAMPLES = 200
 """Pixels of a face's interior sampled to measure how rounded it is."""
 ROUND_BODY_DROP_MM = 9.0
@@ -334,17 +336,18 @@ def _candidate(face: Face, crop: _Crop, valid, maps: WorldMaps, bgr, color_label
 
 
 def _cube_like(face: Face, config: DetectionConfig) -> bool:
-    """True when the face is a block's square at a height a stack of blocks reaches (large blocks only under a
-    large one): a semicircle's crown never is (it stands 22 mm above a board or an arch, 38 mm multiples)."""
+    """True when the face is a block's square at a height a stack of up to ``MAX_STACK`` blocks reaches (only
+    large blocks under a large one). A semicircle's crown never is: it stands 22 mm above the board or an arch's
+    top, 16 mm off every large block's level."""
     edge = (face.width + face.length) / 2.0
     size = "large" if abs(edge - config.large_mm) < abs(edge - config.small_mm) else "small"
     nominal = config.large_mm if size == "large" else config.small_mm
     if face.length >= config.max_aspect * face.width or abs(edge - nominal) > config.size_tolerance_mm:
         return False
     below = face.z - nominal
-    smalls = range(0, 1 if size == "large" else 12)
+    smalls = range(1 if size == "large" else MAX_STACK)
     return any(abs(below - k * config.large_mm - m * config.small_mm) <= config.stack_tolerance_mm
-               for k in range(12) for m in smalls)
+               for k in range(MAX_STACK) for m in smalls)
 
 
 def _crown_drop(face: Face, crop: _Crop, maps: WorldMaps) -> float:
