@@ -19,6 +19,9 @@ from armlab.tasks.layouts import Slot
 SLOT_RADIUS_MM = 22.0
 """How far from a slot's centre its block may sit (mm)."""
 LEVEL_TOLERANCE_MM = 12.0
+UNSTACK_MOVES = 40
+STUCK_RADIUS_MM = 40.0
+"""Stacked blocks this close (mm) to one that could not be taken off are left too (it may lie over them)."""
 ARRANGE_PASSES = 2
 """Passes over the slots: a second one fills slots emptied after their turn."""
 
@@ -52,12 +55,20 @@ def _serving(planner: Planner, slots) -> set[int]:
     return {i for i, b in enumerate(planner.scene.blocks) if any(holds(s, b) for s in slots)}
 
 
-def unstack(planner: Planner, spare, keep=()) -> Routine:
-    """Set every block that sits on another aside on the board (tops first), except those filling ``keep``."""
-    for _ in range(40):
+def unstack(planner: Planner, spare, deadline: float, keep=()) -> Routine:
+    """Set every block that sits on another aside on the board (tops first), except those filling ``keep``,
+    until the clock passes ``deadline`` (s). A block that cannot be taken off is left, with what is near it,
+    and the others are taken apart; ``arrange`` then reports what is missing."""
+    failed: list[tuple[str, str]] = []
+    for _ in range(UNSTACK_MOVES):
+        if planner.station.clock.now() > deadline:
+            return
         busy = _serving(planner, keep)
+        stuck = [b for b in planner.scene.blocks if (b.color, b.size) in failed]
         stacked = [b for i, b in enumerate(planner.scene.blocks)
-                   if i not in busy and b.z > EDGE_MM[b.size] + LEVEL_TOLERANCE_MM]
+                   if i not in busy and b.z > EDGE_MM[b.size] + LEVEL_TOLERANCE_MM
+                   and all(math.hypot(b.x - s.x, b.y - s.y) > STUCK_RADIUS_MM for s in stuck)
+                   and (b.color, b.size) not in failed]
         if not stacked:
             return
         top = max(stacked, key=lambda b: b.z)
@@ -65,10 +76,11 @@ def unstack(planner: Planner, spare, keep=()) -> Routine:
         planner.station.machine.say(f"Unstacking the {top.color} {top.size} block")
         try:
             yield from planner.transfer(top, *spot, support_z=0.0, spare_spots=spare)
-        except ArmLabError as error:  # the others can still be taken apart; arrange reports what is missing
-            planner.station.machine.say(f"Unstacking the {top.color} block failed: {error}")
+        except ArmLabError as error:
+            planner.station.machine.say(f"Unstacking the {top.color} block failed: {error}; leaving it")
+            failed.append((top.color, top.size))
             yield from recover(planner, spare)
-    planner.station.machine.say("Unstacking stopped after 40 moves")
+    planner.station.machine.say(f"Unstacking stopped after {UNSTACK_MOVES} moves")
 
 
 def recover(planner: Planner, spare) -> Routine:

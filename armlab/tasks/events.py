@@ -92,7 +92,7 @@ def _sort(station, level: int, stacked: bool, limit: float) -> Routine:
             if not [b for b in planner.scene.blocks if b.y > 0]:
                 break
         return status
-    yield from unstack(planner, spare)
+    yield from unstack(planner, spare, start + limit)
     slots = (stack(200.0, -90.0, "large", rainbow(_seen(planner, "large")))
              + stack(-200.0, -90.0, "small", rainbow(_seen(planner, "small"))))
     return (yield from arrange(planner, slots, spare, start + limit))
@@ -141,7 +141,7 @@ def line_em_up(station, level: int) -> Routine:
     planner, start = yield from _begin(station)
     keep = [(0.0, 320.0, 170.0), (0.0, 210.0, 160.0)]
     spare = buffer_spots(keep_out=keep)
-    yield from unstack(planner, spare)
+    yield from unstack(planner, spare, start + EVENTS["line_em_up"].time_limit_s)
     slots = _clear_line(planner, (320.0, 340.0, 300.0), -120.0, 48.0, "large")
     if level > 1:
         slots += _clear_line(planner, (220.0, 200.0, 240.0, 180.0), -105.0, 42.0, "small")
@@ -157,12 +157,12 @@ def stack_em_high(station, level: int) -> Routine:
              if all(math.hypot(d.x - x, d.y - y) > 60.0 for d in planner.scene.distractors)] + list(STACK_SPOTS)
     spots = {"large": clear[0], "small": next(p for p in clear if p != clear[0])}
     spare = buffer_spots(keep_out=[(x, y, 60.0) for x, y in spots.values()])
-    yield from unstack(planner, spare)
+    deadline = start + EVENTS["stack_em_high"].time_limit_s
+    yield from unstack(planner, spare, deadline)
     sizes = ("large",) if level == 1 else ("large", "small") if level == 2 else ("small",)
     slots = []
     for size in sizes:
         slots += stack(*spots[size], size, rainbow(_seen(planner, size)))
-    deadline = start + EVENTS["stack_em_high"].time_limit_s
     status = yield from arrange(planner, slots, spare, deadline)
     if level < 3:
         return status
