@@ -87,7 +87,8 @@ NUDGES = 2
 LEARN_MIN_DOWN = math.cos(math.radians(30.0))
 """Placements are learned from when the gripper axis was within 30° of straight down (its downward component)."""
 OBSTACLE_MARGIN_MM = 5.0
-"""A block closer to a target than the two half edges plus this (mm) is in the way."""
+"""A block closer to a target than the two half edges plus this (mm) is in the way; so is one whose face comes
+within the placed block's half diagonal of the target (a turned block's corner)."""
 HIDDEN_PART_MM = 6.0
 """A distractor of a hidden block's colour seen on its spot this close to its top's height (mm) is the part of
 it left in view."""
@@ -189,6 +190,26 @@ def piece(distractor: Distractor) -> Block:
     yaw = distractor.yaw_deg + (90.0 if distractor.kind == "arch" else 0.0)
     return Block(distractor.color, "large", distractor.x, distractor.y, distractor.z, yaw, 0, distractor.confidence,
                  PIECES[distractor.kind].width, distractor.kind)
+
+
+def _face_gap(block: Block, x: float, y: float, half: float, yaw: float | None) -> float:
+    """Horizontal gap (mm, negative: overlap) between ``block``'s top face and a square of half edge ``half``
+    centred on (x, y) with its sides along ``yaw`` (rad); when ``yaw`` is None, the circle the square sweeps
+    turned any way. Squares: the widest separation along the four side directions."""
+    d = np.array([x - block.x, y - block.y])
+    b_half = block.edge_mm / 2.0
+    a = math.radians(block.yaw_deg)
+    if yaw is None:
+        local = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]]) @ d
+        outside = np.maximum(np.abs(local) - b_half, 0.0)
+        return float(np.hypot(*outside)) - half * math.sqrt(2.0)
+    gaps = []
+    for axis, other in ((a, yaw), (yaw, a)):
+        turn = abs(math.cos(other - axis)) + abs(math.sin(other - axis))
+        for u in (np.array([math.cos(axis), math.sin(axis)]), np.array([-math.sin(axis), math.cos(axis)])):
+            own, theirs = (b_half, half) if axis == a else (half, b_half)
+            gaps.append(abs(float(d @ u)) - own - theirs * turn)
+    return max(gaps)
 
 
 def straight_approach(x: float, y: float, z: float, yaw: float, current, face_period: float = CUBE_PERIOD,
@@ -547,7 +568,8 @@ class Planner:
         last: PlanningError | None = None
         for attempt in range(attempts):
             try:
-                obstacle = next(filter(None, (self._obstacle(*p, expected, block) for p in spots)), None)
+                obstacle = next(filter(None, (self._obstacle(*p, expected, block, finger_yaw) for p in spots)),
+                                None)
                 if obstacle is not None:
                     yield from self._clear(obstacle, spare_spots)
                     continue
@@ -572,12 +594,15 @@ class Planner:
                 block = found
         raise RoutineError(f"gave up moving the {block.color} {block.size} block after {attempts} attempts: {last}")
 
-    def _obstacle(self, x: float, y: float, expected: float, block: Block) -> Block | None:
+    def _obstacle(self, x: float, y: float, expected: float, block: Block, yaw: float | None = None
+                  ) -> Block | None:
         """The seen block, other than ``block``, standing where ``block`` would stand at (x, y) above a surface
-        at ``expected`` mm (nearest first). Raises RoutineError when something that is not a block is there
-        (an arch goes over what is there)."""
+        at ``expected`` mm (nearest first), its faces along ``yaw`` (rad) or, when None, turned any way. Raises
+        RoutineError when something that is not a block is there (an arch goes over what is there)."""
+        half = EDGE_MM[block.size] / 2.0
         near = [b for b in self.scene.blocks if b.z > expected + 10.0
-                and math.hypot(b.x - x, b.y - y) < (EDGE_MM[block.size] + EDGE_MM[b.size]) / 2.0 + OBSTACLE_MARGIN_MM
+                and (math.hypot(b.x - x, b.y - y) < half + EDGE_MM[b.size] / 2.0 + OBSTACLE_MARGIN_MM
+                     or _face_gap(b, x, y, half, yaw) < 0.0)
                 and math.hypot(b.x - block.x, b.y - block.y) > 2.0]
         if near:
             return min(near, key=lambda b: math.hypot(b.x - x, b.y - y))
