@@ -8,6 +8,7 @@ top-right, top-left, the order ``cv2.SOLVEPNP_IPPE_SQUARE`` expects.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import cv2
@@ -29,7 +30,8 @@ class TagDetection:
 
 
 class TagDetector:
-    """One pupil-apriltags detector for one family (the wrapper loads only one family per detector).
+    """A pupil-apriltags detector for one family (the wrapper loads only one family per detector), shared by
+    every TagDetector with the same settings.
 
     ``quad_decimate`` 2 is four times faster than 1 with the same corner accuracy (edges are refined at full
     resolution). The wrapper truncates ``decode_sharpening`` to an integer; it is set again after creation.
@@ -43,21 +45,18 @@ class TagDetector:
         decode_sharpening: float = 0.25,
         max_hamming: int = 0,
     ):
-        from pupil_apriltags import Detector
-
         self.family = family
         self.max_hamming = max_hamming
-        self._detector = Detector(
-            families=family, nthreads=threads, quad_decimate=quad_decimate, refine_edges=1
-        )
-        self._detector.tag_detector_ptr.contents.decode_sharpening = decode_sharpening
+        self._detector, self._lock = _shared_detector(family, threads, quad_decimate, decode_sharpening)
 
     def detect(self, image: np.ndarray, ids=None) -> list[TagDetection]:
         """Tags in a BGR or grey uint8 image, sorted by id; only ``ids`` when given."""
         gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
         wanted = None if ids is None else set(ids)
         found = []
-        for raw in self._detector.detect(np.ascontiguousarray(gray, dtype=np.uint8)):
+        with self._lock:
+            raws = self._detector.detect(np.ascontiguousarray(gray, dtype=np.uint8))
+        for raw in raws:
             if raw.hamming > self.max_hamming or (wanted is not None and raw.tag_id not in wanted):
                 continue
             found.append(
@@ -70,6 +69,30 @@ class TagDetector:
                 )
             )
         return sorted(found, key=lambda d: d.id)
+
+
+_SHARED: dict[tuple, tuple] = {}
+_SHARED_LOCK = threading.Lock()
+
+
+def _shared_detector(family: str, threads: int, quad_decimate: float, decode_sharpening: float):
+    """The process's one pupil-apriltags detector for these settings and the lock that serialises its use.
+
+    Detectors are made once and never destroyed: one costs ~0.1 s and ~160 MB to build, and the library's
+    destructor has crashed the process (a segmentation fault freeing a detector after use)."""
+    key = (family, threads, quad_decimate, decode_sharpening)
+    with _SHARED_LOCK:
+        if key not in _SHARED:
+            from pupil_apriltags import Detector
+
+            class KeptDetector(Detector):
+                def __del__(self):  # never freed (see above); the process's exit returns its memory
+                    pass
+
+            detector = KeptDetector(families=family, nthreads=threads, quad_decimate=quad_decimate, refine_edges=1)
+            detector.tag_detector_ptr.contents.decode_sharpening = decode_sharpening
+            _SHARED[key] = (detector, threading.Lock())
+        return _SHARED[key]
 
 
 def draw_tags(image: np.ndarray, detections, color=(0, 255, 0)) -> np.ndarray:

@@ -2,10 +2,8 @@
 
 import math
 
-import cv2
 import numpy as np
 import pytest
-from pupil_apriltags import Detector
 
 from armlab.hardware.sim.camera import SimCamera
 from armlab.hardware.sim.render import (
@@ -25,6 +23,7 @@ from armlab.kinematics import joint_frames
 from armlab.kinematics.arm_shape import arm_solids
 from armlab.kinematics.geometry import SLEEP
 from armlab.kinematics.transforms import invert
+from armlab.vision.apriltags import TagDetector
 
 Q_AWAY = SLEEP
 """Arm folded over its base, clear of the test blocks and tags."""
@@ -88,13 +87,11 @@ def test_board_tags_are_detected_at_their_projections():
     world = World()
     renderer = Renderer(lab_camera(seed=5), seed=5)
     frame = renderer.render(world, Q_AWAY, 40.0)
-    det = Detector(families="tagStandard41h12", quad_decimate=1.0)
-    det.tag_detector_ptr.contents.decode_sharpening = 0.25
-    found = {d.tag_id: d for d in det.detect(cv2.cvtColor(frame.color, cv2.COLOR_BGR2GRAY))}
+    found = {d.id: d for d in TagDetector(quad_decimate=1.0).detect(frame.color)}
     assert sorted(found) == [1, 2, 3, 4]
     for tag in world.tags:
         uv, _ = renderer.model.project(tag.corners())
-        assert np.abs(found[tag.id].corners - 0.5 - uv).max() < 0.5
+        assert np.abs(found[tag.id].corners - uv).max() < 0.5
         assert at(frame.labels, uv.mean(axis=0)) == LABEL_TAG + tag.id
 
 
