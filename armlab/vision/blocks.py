@@ -324,8 +324,7 @@ def _candidate(face: Face, crop: _Crop, valid, maps: WorldMaps, bgr, color_label
     fr, fc = np.nonzero(ring)
     r0, c0 = crop.origin
     points = maps.points(crop.depth[fr, fc], fr + r0, fc + c0)
-    a = face.yaw
-    local = (points[:, :2] - face.centre) @ np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+    local = face.local(points[:, :2])
     outside = np.max(np.abs(local) - face.extent / 2.0, axis=1)
     drop = face.z - points[:, 2]
     rim = _rim_drops(outside, drop, config) if small_on_top else ()
@@ -360,8 +359,7 @@ def _crown_drop(face: Face, crop: _Crop, maps: WorldMaps) -> float:
     rows, cols = rows[::step], cols[::step]
     r0, c0 = crop.origin
     points = maps.points(crop.depth[rows, cols], rows + r0, cols + c0)
-    a = face.yaw
-    local = (points[:, :2] - face.centre) @ np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+    local = face.local(points[:, :2])
     drops = [0.0]
     for axis in (0, 1):
         u = np.abs(local[:, axis]) / max(face.extent[axis] / 2.0, 1e-6)
@@ -375,11 +373,8 @@ def _body_centre(face: Face, around: np.ndarray) -> np.ndarray:
     """World centre (2,, mm) of a rounded top's body: the middle of the extents, along the face's axes, of the
     face and the points ``around`` it (face-local mm) of its upper half. The flat crown alone is
     off centre by a few mm where one slope is seen more steeply than the other."""
-    a = face.yaw
-    rotation = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
-    local = np.vstack([around, (face.outline - face.centre) @ rotation])
-    low, high = np.percentile(local, BODY_PERCENTILES, axis=0)
-    return face.centre + rotation @ ((low + high) / 2.0)
+    low, high = np.percentile(np.vstack([around, face.local(face.outline)]), BODY_PERCENTILES, axis=0)
+    return face.centre + face.axes @ ((low + high) / 2.0)
 
 
 def _rim_drops(outside: np.ndarray, drop: np.ndarray, config: DetectionConfig) -> tuple[float, ...]:
@@ -488,11 +483,8 @@ def _supports(lower: Face, upper: Face, config: DetectionConfig, rounded: bool =
     dx, dy = float(upper.centre[0] - lower.centre[0]), float(upper.centre[1] - lower.centre[1])
     if upper.z <= lower.z + 5.0 or math.hypot(dx, dy) > lower.length + upper.length:
         return False
-    a = lower.yaw
-    local = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]]) @ (upper.centre - lower.centre)
-    if np.all(np.abs(local) <= lower.extent / 2.0 + 5.0):
+    if np.all(np.abs(lower.local(upper.centre)) <= lower.extent / 2.0 + 5.0):
         return True
-    b = upper.yaw
-    around = (lower.outline - upper.centre) @ np.array([[math.cos(b), -math.sin(b)], [math.sin(b), math.cos(b)]])
+    around = upper.local(lower.outline)
     rim = ARCH_ENDS_MM if rounded else (config.large_mm - config.small_mm) / 2.0 + 4.0
     return bool(np.all(np.abs(around) <= upper.extent / 2.0 + rim))

@@ -61,6 +61,16 @@ class Face:
         return self.fill * self.width * self.length
 
     @property
+    def axes(self) -> np.ndarray:
+        """2×2 rotation whose columns are the rectangle's axes (at ``yaw`` and ``yaw`` + 90°) in the world."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return np.array([[c, -s], [s, c]])
+
+    def local(self, xy) -> np.ndarray:
+        """World points (…×2, mm) in the rectangle's own axes about its centre."""
+        return (np.asarray(xy) - self.centre) @ self.axes
+
+    @property
     def long_axis(self) -> np.ndarray:
         """Unit vector (2,) along the rectangle's longer side."""
         angle = self.yaw + (math.pi / 2 if self.extent[1] > self.extent[0] else 0.0)
