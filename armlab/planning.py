@@ -514,10 +514,11 @@ class Planner:
 
     def transfer(self, block: Block, x: float, y: float, support_z: float | None = None,
                  finger_yaw: float | None = None, spare_spots=(), attempts: int = 3,
-                 precision_mm: float | None = None) -> Routine:
+                 precision_mm: float | None = None, confirm: bool = True) -> Routine:
         """Move ``block`` onto (x, y) mm on a surface at ``support_z`` (default: what is there now), recovering
         from a missed grasp, a dropped block and a target taken by another block (moved to the first free spot
-        of ``spare_spots`` first); returns the placed Block as seen afterwards.
+        of ``spare_spots`` first); returns the placed Block as seen afterwards. Without ``confirm`` the camera
+        is not asked where the block landed (nothing is learned, the scene is not updated) and None is returned.
 
         With ``precision_mm``, while the arm's error is still uncertain (``STAGE_ABOVE_MM``), the block is first
         set down ``STAGING_MM`` away from its nearest neighbour. Then, while it stands further than
@@ -532,7 +533,8 @@ class Planner:
         height = held_by.height
         self.check_reachable(x, y, expected + height - held_by.depth + held_by.clearance)
         if precision_mm is None:
-            return (yield from self._move(block, x, y, expected, finger_yaw, spare_spots, attempts))
+            return (yield from self._move(block, x, y, expected, finger_yaw, spare_spots, attempts,
+                                          confirm=confirm))
         spread = math.hypot(self.correction.uncertainty_mm(block.x, block.y, block.z),
                             self.correction.uncertainty_mm(x, y, expected + height))
         sx, sy = self._staging(block, x, y, expected) if spread > STAGE_ABOVE_MM else (x, y)
@@ -560,10 +562,11 @@ class Planner:
         return x + float(away[0]), y + float(away[1])
 
     def _move(self, block: Block, x: float, y: float, expected: float, finger_yaw: float | None, spare_spots,
-              attempts: int, pick_yaw: float | None = None, nominal=None) -> Routine:
+              attempts: int, pick_yaw: float | None = None, nominal=None, confirm: bool = True) -> Routine:
         """One pick and place of ``block`` onto (x, y) on a surface at ``expected`` mm, retried ``attempts``
         times; ``pick_yaw`` fixes the finger axis of the grasp (rad). Blocks in the way at (x, y), or at the
-        ``nominal`` target a staged placement is near, are moved aside first. Returns the placed Block."""
+        ``nominal`` target a staged placement is near, are moved aside first. Returns the placed Block as seen
+        (None without ``confirm``)."""
         spots = [(x, y)] if nominal is None else [(x, y), nominal]
         last: PlanningError | None = None
         for attempt in range(attempts):
@@ -576,7 +579,7 @@ class Planner:
                 if self.held is None:
                     yield from self.pick(block, RETRY_DEPTH_MM[attempt % len(RETRY_DEPTH_MM)], pick_yaw)
                 release = yield from self.place(x, y, expected, finger_yaw)
-                return (yield from self.confirm(x, y, expected, release))
+                return (yield from self.confirm(x, y, expected, release)) if confirm else None
             except PlanningError as error:
                 last = error
                 self.station.machine.say(f"{error}; looking again")

@@ -21,11 +21,9 @@ PASS_BY_MM = 55.0
 """The tip passes this far (mm, horizontally) from the centre of a block or object to miss it with open fingers."""
 PASS_OVER_MM = 10.0
 """The tip (or the bottom of what it holds) passes this far (mm) above anything it goes over."""
-BESIDE_MARGIN_MM = 15.0
-"""A tip this much further than ``PASS_BY_MM`` from something it is below the top of still stands beside it
-(the arm's own error)."""
 CLOSER_MM = 20.0
-"""A move starting beside something may pass this much closer to it (mm): swinging past it, not into it."""
+"""A move starting or ending beside something (below its top) may pass this much closer to it than it is there
+(mm): leaving it, swinging past it or coming down beside it, not sweeping into it."""
 WAY_SAMPLES = 16
 """Points along a move at which the tip is checked against what stands on the board."""
 HUB_RADIUS_MM = 110.0
@@ -37,10 +35,9 @@ TILT_STEP = math.radians(18.0)
 def obstruction(q_from, q_to, things, hanging_mm: float = 0.0):
     """The first of ``things`` (anything with x, y and top z, mm) that the tip, with ``hanging_mm`` of block
     below it, would hit on the joint-space move from ``q_from`` to ``q_to`` (rad); None when the way is clear.
-    What the tip ends below the top of within twice ``PASS_BY_MM`` does not count (it is going down beside it
-    anyway); what it starts beside (within ``PASS_BY_MM`` + ``BESIDE_MARGIN_MM``, below its top) counts only
-    where the move comes ``CLOSER_MM`` closer to it than it starts: moving away or swinging past it is
-    allowed, sweeping into it is not."""
+    Where the move starts or ends below the top of something, it may come no more than ``CLOSER_MM`` nearer to
+    it than it is there: leaving it, swinging past it or coming down beside it is allowed, sweeping into it is
+    not; a move that ends over a thing (setting a block on it) never counts it."""
 
     def below_top(tip, thing) -> bool:
         return tip[2] - hanging_mm < thing.z + PASS_OVER_MM
@@ -48,17 +45,17 @@ def obstruction(q_from, q_to, things, hanging_mm: float = 0.0):
     def distance(tip, thing) -> float:
         return math.hypot(tip[0] - thing.x, tip[1] - thing.y)
 
+    def reach(thing) -> float:
+        ends = [distance(p, thing) - CLOSER_MM for p in (start, end) if below_top(p, thing)]
+        return min([PASS_BY_MM, *ends])
+
     q_from, q_to = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
     start, end = fk_pox(q_from)[:3, 3], fk_pox(q_to)[:3, 3]
-    ahead = [t for t in things if not (below_top(end, t) and distance(end, t) < 2.0 * PASS_BY_MM)]
-    reach = {id(t): PASS_BY_MM for t in ahead}
-    for thing in ahead:
-        if below_top(start, thing) and distance(start, thing) < PASS_BY_MM + BESIDE_MARGIN_MM:
-            reach[id(thing)] = min(PASS_BY_MM, distance(start, thing) - CLOSER_MM)
+    ahead = [(thing, reach(thing)) for thing in things]
     for s in np.linspace(0.0, 1.0, WAY_SAMPLES)[1:-1]:
         tip = fk_pox(q_from + s * (q_to - q_from))[:3, 3]
-        for thing in ahead:
-            if below_top(tip, thing) and distance(tip, thing) < reach[id(thing)]:
+        for thing, radius in ahead:
+            if below_top(tip, thing) and distance(tip, thing) < radius:
                 return thing
     return None
 

@@ -96,23 +96,25 @@ def recover(planner: Planner, spare) -> Routine:
 
 
 def arrange(planner: Planner, slots: list[Slot], spare, deadline: float, finger_yaw: float | None = None,
-            precision_mm: float | None = None) -> Routine:
+            precision_mm: float | None = None, confirm: bool = True) -> Routine:
     """Fill ``slots`` in order from the blocks seen, until done or the clock passes ``deadline`` (s); returns
-    a status line saying how many slots are filled and why it stopped. ``finger_yaw`` and ``precision_mm`` are
-    passed on to ``Planner.transfer``. A slot emptied after its turn (its block set aside as in the way of a
+    a status line saying how many slots are filled and why it stopped. ``finger_yaw``, ``precision_mm`` and
+    ``confirm`` are passed on to ``Planner.transfer``; without ``confirm`` the camera looks once after a pass
+    instead of after every placement. A slot emptied after its turn (its block set aside as in the way of a
     later one) is filled on a second pass."""
     status = ""
     for _ in range(ARRANGE_PASSES):
-        status = yield from _fill(planner, slots, spare, deadline, finger_yaw, precision_mm)
+        status = yield from _fill(planner, slots, spare, deadline, finger_yaw, precision_mm, confirm)
         if all(filled(planner, s) for s in slots) or planner.station.clock.now() > deadline:
             break
     return status
 
 
-def _fill(planner: Planner, slots: list[Slot], spare, deadline: float, finger_yaw, precision_mm) -> Routine:
+def _fill(planner: Planner, slots: list[Slot], spare, deadline: float, finger_yaw, precision_mm, confirm
+          ) -> Routine:
     """One pass of ``arrange`` over the slots; returns its status line."""
     clock = planner.station.clock
-    missing, failed = [], []
+    missing, failed, unseen = [], [], 0
     for n, slot in enumerate(slots):
         if clock.now() > deadline:
             return f"time is up with {n} of {len(slots)} slots done"
@@ -131,10 +133,13 @@ def _fill(planner: Planner, slots: list[Slot], spare, deadline: float, finger_ya
         planner.station.machine.say(f"Moving the {block.color} {block.size} block to slot {n + 1}/{len(slots)}")
         try:
             yield from planner.transfer(block, slot.x, slot.y, _support(planner, slot), finger_yaw, spare,
-                                        precision_mm=precision_mm)
+                                        precision_mm=precision_mm, confirm=confirm)
+            unseen += not confirm
         except ArmLabError as error:  # go on with the other slots; the reason is reported at the end
             failed.append((slot, str(error)))
             yield from recover(planner, spare)
+    if unseen:
+        yield from planner.look()
     done = sum(filled(planner, s) for s in slots)
     note = f"; not found: {', '.join(missing)}" if missing else ""
     note += "".join(f"; slot at ({f.x:.0f}, {f.y:.0f}) level {f.level} failed: {why}" for f, why in failed)

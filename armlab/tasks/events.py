@@ -87,8 +87,7 @@ def _sort(station, level: int, stacked: bool, limit: float) -> Routine:
         slots = [Slot(x, y, "large") for x, y in SORT_LARGE] + [Slot(x, y, "small") for x, y in SORT_SMALL]
         status = ""
         for _ in range(3):  # hidden blocks show up once the ones on them are gone
-            status = yield from arrange(planner, slots, spare, start + limit)
-            yield from planner.look()
+            status = yield from arrange(planner, slots, spare, start + limit, confirm=False)
             if not [b for b in planner.scene.blocks if b.y > 0]:
                 break
         return status

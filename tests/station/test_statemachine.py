@@ -36,11 +36,10 @@ def test_estop_during_a_move_turns_every_servo_off_within_50_ms(station):
     machine = station.machine
     machine.start("repeat", move_joints(station.control, target, 6.0), "moving")
     start = station.clock.now()
-    while station.clock.now() - start < 1.0:
+    while station.clock.now() - start < 1.0 or np.max(np.abs(station.arm.state.velocities)) < 0.1:
+        assert station.clock.now() - start < 3.0, "the arm is in the middle of the move"
         machine.tick()
         station.clock.sleep(0.005)
-    moving = station.arm.state.velocities
-    assert np.max(np.abs(moving)) > 0.05, "the arm is in the middle of the move"
     began = time.perf_counter()
     machine.estop()
     elapsed = time.perf_counter() - began

@@ -1,5 +1,6 @@
 """Pick and place from detections on the simulated arm (realistic imperfections): recovery from a missed
-grasp and from an occupied target, and an unreachable target that moves nothing."""
+grasp and from an occupied target, an unreachable target that moves nothing, and placements checked by one
+look after a pass."""
 
 import math
 
@@ -8,6 +9,8 @@ import numpy as np
 from armlab.hardware.sim.world import SimObject, default_dims
 from armlab.motion import current_joints
 from armlab.planning import Planner
+from armlab.tasks.arrange import arrange
+from armlab.tasks.layouts import Slot
 
 LARGE = default_dims("cube", "large")
 TARGET = (150.0, -60.0)
@@ -67,3 +70,29 @@ def test_an_unreachable_target_moves_nothing_and_says_why(make_station, run):
     assert "cannot reach (650, 0" in status and "nothing moved" in status, status
     np.testing.assert_allclose(current_joints(station), seen["q"], atol=0.02)
     assert _near(station.workcell.world.get(1), (200.0, 200.0), 1.0)
+
+
+def test_unconfirmed_placements_are_seen_once_after_the_pass(make_station, run):
+    station = make_station([SimObject(1, "cube", "red", "large", 200.0, 200.0, 0.0, 0.0, LARGE),
+                            SimObject(2, "cube", "blue", "large", -200.0, 200.0, 0.0, 0.3, LARGE)])
+    planner = Planner(station)
+    slots = [Slot(*TARGET, "large"), Slot(-TARGET[0], TARGET[1], "large")]
+    looks = []
+    look = planner.look
+
+    def counted_look():
+        looks.append(station.clock.now())
+        return (yield from look())
+
+    planner.look = counted_look
+
+    def scenario():
+        yield from planner.look()
+        return (yield from arrange(planner, slots, SPARE, station.clock.now() + 300.0, confirm=False))
+
+    status = run(station, "click_grab", scenario())
+    assert status == "2 of 2 slots filled", status
+    assert len(looks) == 2, looks  # the first look and one after the pass, none per placement
+    world = station.workcell.world
+    for slot in slots:
+        assert any(o.upright and o.z == 0.0 and _near(o, (slot.x, slot.y)) for o in world.objects), world.objects
