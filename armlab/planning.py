@@ -31,6 +31,7 @@ import numpy as np
 
 from armlab.correction import Correction, Sample, pad_axis
 from armlab.errors import RouteBlockedError, UnreachableError
+from armlab.kinematics.arm_shape import PAD_BEYOND_TIP_MM
 from armlab.kinematics.fk import fk_pox
 from armlab.kinematics.grasp import CUBE_PERIOD, GraspPlan, face_aligned_roll, plan_grasp
 from armlab.kinematics.ik import solve_ik
@@ -38,6 +39,7 @@ from armlab.kinematics.pose import approach_angles
 from armlab.motion import current_joints, move_to, set_gripper
 from armlab.routes import hub_route, obstruction, rise_first
 from armlab.routines import Routine, RoutineError, Until
+from armlab.vision.arm_height import height_error
 from armlab.vision.blocks import Block, Detections, Distractor, detect_blocks
 
 EDGE_MM = {"large": 38.0, "small": 25.0}
@@ -46,6 +48,10 @@ GRASP_DEPTH_MM = {"large": 14.0, "small": 7.0}
 """How far below a block's top face the tip goes to grasp it (mm); leaves room for the arm's sag."""
 RETRY_DEPTH_MM = (0.0, 5.0, -4.0)
 """Extra grasp depth on the first, second and third attempt (mm)."""
+STANDS_ON_MM = 5.0
+"""A block whose bottom is seen this far above the board stands on something."""
+FINGER_CLEARANCE_MM = 3.0
+"""Gap (mm) kept between the finger pads and what a block being grasped stands on."""
 GRASP_PRESSURE = 0.0
 """Gripper effort (0…1) when grasping: the lowest, so the fingers close slowly onto the block."""
 GRASP_TOLERANCE_MM = 5.0
@@ -433,7 +439,16 @@ class Planner:
         path = self.path_to(x, y, z, yaw, period)
         if self.station.arm.gripper_status != "open":
             yield from set_gripper(self.station, "open")
-        yield from self._follow(path)
+        yield from self._follow(Path(path.poses[:-1], slow=0))
+        if block.z - height > STANDS_ON_MM:  # the fingers must not reach what it stands on
+            lowest = block.z - height + PAD_BEYOND_TIP_MM + FINGER_CLEARANCE_MM
+            error = yield from self.height_error()
+            higher = None if error is None or z + error >= lowest else self._retargeted(path.poses[-1], x, y,
+                                                                                         lowest - error)
+            if higher is not None:
+                self.station.machine.say(f"the arm stands {-error:.0f} mm low here: grasping higher")
+                z, path = lowest - error, Path((*path.poses[:-1], higher))
+        yield from move_to(self.station, path.poses[-1], self.settings.approach_speed)
         yield from set_gripper(self.station, "closed", GRASP_PRESSURE)
         arm = self.station.arm
         self._forget(block)
@@ -448,6 +463,31 @@ class Planner:
                          np.array([x, y, z]), pad_axis(fk_pox(path.poses[-1])), block.kind)
         yield from self._retreat(path)
         return self.held
+
+    def height_error(self) -> Routine:
+        """How much higher (mm) the arm stands than its encoders say, seen on a frame taken after it stopped
+        (``vision.arm_height``); None when the camera cannot tell."""
+        station, after = self.station, self.station.clock.now()
+
+        def measure() -> float | None:
+            frame = station.camera.read(FRAME_TIMEOUT)
+            while frame.timestamp < after:
+                frame = station.camera.read(FRAME_TIMEOUT)
+            return height_error(frame, station.calibration)
+
+        job = station.run_job(measure)
+        yield Until(job.done, DETECT_TIMEOUT, "the arm's height")
+        if job.exception() is not None:
+            raise job.exception()
+        return job.result()
+
+    @staticmethod
+    def _retargeted(q, x: float, y: float, z: float) -> np.ndarray | None:
+        """Joint angles (rad) of pose ``q``'s pitch and roll with the tip at (x, y, z) mm instead; None when
+        out of reach."""
+        pitch, roll = approach_angles(fk_pox(q))
+        solution = solve_ik((x, y, z), pitch, roll, current=q)
+        return solution.best if solution.ok else None
 
     def place(self, x: float, y: float, support_z: float, finger_yaw: float | None = None) -> Routine:
         """Set the held block down centred on (x, y) mm onto a surface at ``support_z`` mm, release it and

@@ -44,7 +44,9 @@ class Solid:
 
 
 FINGER_LENGTH = 52.0
-"""Finger extent along the gripper (mm); the pads end 8 mm beyond the tip point."""
+"""Finger extent along the gripper (mm)."""
+PAD_BEYOND_TIP_MM = 8.0
+"""How far the finger pads reach beyond the tip point along the gripper (mm)."""
 FINGER_THICKNESS = 8.0
 """Finger thickness across the gripper, outside its pad (mm)."""
 FINGER_WIDTH = 20.0
@@ -82,6 +84,6 @@ def arm_solids(q, gripper_mm: float, geometry: ArmGeometry = RX200) -> list[Soli
     solids.insert(3, Solid("upper_arm", "box", pose, half))
     finger_half = np.array([FINGER_LENGTH / 2, FINGER_THICKNESS / 2, FINGER_WIDTH / 2])
     for side, name in ((1.0, "finger_left"), (-1.0, "finger_right")):
-        centre = (8.0 - FINGER_LENGTH / 2, side * (gripper_mm + FINGER_THICKNESS) / 2, 0.0)
+        centre = (PAD_BEYOND_TIP_MM - FINGER_LENGTH / 2, side * (gripper_mm + FINGER_THICKNESS) / 2, 0.0)
         solids.append(Solid(name, "box", frames[5] @ transform(translation=centre), finger_half))
     return solids

@@ -96,3 +96,27 @@ def test_unconfirmed_placements_are_seen_once_after_the_pass(make_station, run):
     world = station.workcell.world
     for slot in slots:
         assert any(o.upright and o.z == 0.0 and _near(o, (slot.x, slot.y)) for o in world.objects), world.objects
+
+
+def test_a_block_on_another_far_out_is_grasped_clear_of_the_one_below(make_station, run):
+    """At 345 mm this realistic arm (seed 13) stands 15 mm low, twice a small block's grasp depth: the camera
+    sees it at the approach and the fingers close higher, clear of the block under it."""
+    small = default_dims("cube", "small")
+    station = make_station([SimObject(1, "cube", "red", "large", -345.0, 0.0, 0.0, 0.1, LARGE),
+                            SimObject(2, "cube", "green", "small", -345.0, 0.0, LARGE[2], 0.1, small)], seed=13)
+    planner = Planner(station)
+    said = []
+    station.machine.subscribe(lambda state, message: said.append(message))
+
+    def scenario():
+        yield from planner.look()
+        yield from planner.transfer(planner.find("green", "small"), -150.0, 200.0, 0.0)
+        return "done"
+
+    assert run(station, "click_grab", scenario()) == "done"
+    world = station.workcell.world
+    red, green = world.get(1), world.get(2)
+    assert not [e for e in world.events if e.object_id == 1], world.events  # the one below was never touched
+    assert red.upright and _near(red, (-345.0, 0.0), 1.0), red
+    assert green.upright and green.z == 0.0 and _near(green, (-150.0, 200.0)), green
+    assert any("grasping higher" in m for m in said), said
