@@ -1,8 +1,9 @@
 """Every competition event at every level over many seeds on the simulated workcell (realistic arm errors).
 
-Prints, per event and level: runs fully successful (full points inside the time limit), mean score out of
-the maximum, mean and worst time (simulated s), and for To the sky the mean tower beside the arm's kinematic
-limit (from the IK). Exits non-zero when a run is not fully successful.
+Prints, per event and level: runs fully successful (full points inside the time limit, and inside the target
+time where one is set), mean score out of the maximum, mean and worst time (simulated s), and for To the sky
+the mean tower beside the arm's kinematic limit (from the IK). Every run that is not fully successful is printed
+with its seed and status. Exits non-zero when a run is not fully successful.
 
     python benchmarks/events.py [--seeds 20] [--events pick_n_sort,line_em_up] [--speed 10]
 """
@@ -17,11 +18,15 @@ import time
 from armlab.tasks.event_command import DEFAULT_SPEED, run_event
 from armlab.tasks.events import EVENTS, tower_limit
 
+TARGET_S = {("pick_n_sort", 3): 90.0}
+"""Target times (simulated s) stricter than the event's time limit."""
+
 
 def _full(result: dict) -> bool:
-    """Full points, no failure, inside the time limit."""
+    """Full points, no failure, inside the time limit and the target time."""
+    target = TARGET_S.get((result["event"], result["level"]), result["time_limit_s"])
     return (not result["failure"] and result["score"] >= result["max_score"]
-            and result["time_s"] <= result["time_limit_s"])
+            and result["time_s"] <= min(result["time_limit_s"], target))
 
 
 def main(argv=None) -> int:
@@ -34,7 +39,8 @@ def main(argv=None) -> int:
     names = [n.strip() for n in args.events.split(",") if n.strip()]
     levels = {int(v) for v in args.levels.split(",")}
     print(f"To the sky: the arm's kinematic limit is a tower of {tower_limit()} large blocks (class record 20)")
-    print(f"{'event':14s} {'L':>2s} {'success':>8s} {'score':>14s} {'mean s':>7s} {'worst s':>8s} {'limit':>6s}  notes")
+    print(f"{'event':14s} {'L':>2s} {'success':>8s} {'score':>14s} {'mean s':>7s} {'worst s':>8s} {'limit':>6s} "
+          f"{'target':>6s}  notes")
     all_ok = True
     for name in names:
         event = EVENTS[name]
@@ -47,7 +53,7 @@ def main(argv=None) -> int:
                 results.append(result)
                 if not _full(result):
                     print(f"    seed {seed}: {result['score']}/{result['max_score']} in {result['time_s']} s "
-                          f"{result['failure'] or result['details']}", flush=True)
+                          f"{result['failure'] or result['status']} {result['details']}", flush=True)
             ok = sum(_full(r) for r in results)
             all_ok &= ok == len(results)
             times = [r["time_s"] for r in results]
@@ -56,7 +62,8 @@ def main(argv=None) -> int:
                 note += f"; tower {statistics.mean(r['score'] for r in results):.0f} pts of {results[0]['max_score']}"
             print(f"{name:14s} {level:2d} {ok:4d}/{len(results):<3d} "
                   f"{statistics.mean(r['score'] for r in results):7.1f}/{results[0]['max_score']:<6d} "
-                  f"{statistics.mean(times):7.1f} {max(times):8.1f} {event.time_limit_s:6.0f}  {note}", flush=True)
+                  f"{statistics.mean(times):7.1f} {max(times):8.1f} {event.time_limit_s:6.0f} "
+                  f"{TARGET_S.get((name, level), event.time_limit_s):6.0f}  {note}", flush=True)
     return 0 if all_ok else 1
 
 
