@@ -9,7 +9,10 @@ tried first; near the edge of reach and on tall towers the gripper tilts, down t
 After each placement the camera is asked where the block landed (a fresh frame, detection off the state
 machine's thread). From where the tip was sent to grasp and to release and where the block landed, the arm's
 systematic tip error over the board is fitted (``Correction``, armlab/correction.py) and taken off every
-later target: the arm's joint offsets and sag are systematic, so a few placements remove most of them.
+later target: the arm's joint offsets and sag are systematic, so a few placements remove most of them. Sorting,
+whose zones need no precision, may skip that look (``confirm``) and look once after a pass instead. The sag
+also lowers the tip: before grasping a block that stands on another, the camera measures how low the arm
+stands there (armlab/vision/arm_height.py), so the fingers stay clear of the block below.
 
 Travel moves are checked against everything seen and go round a tall stack when it is in the way
 (armlab/routes.py).
@@ -424,7 +427,9 @@ class Planner:
 
     def pick(self, block: Block, extra_depth: float = 0.0, finger_yaw: float | None = None) -> Routine:
         """Grasp ``block`` (a detection) and lift it; returns ``Held``. The fingers close across the block's
-        faces turning the wrist least, or along ``finger_yaw`` (rad) when given (to keep off neighbours).
+        faces turning the wrist least, or along ``finger_yaw`` (rad) when given (to keep off neighbours). For a
+        block standing on another, the camera measures at the approach how low the arm stands (it sags most at
+        full reach), and the tip goes no lower than keeps the finger pads clear of what is under it.
         Raises GraspMissed when the fingers close on nothing of its size (they open again and the arm goes back
         up first)."""
         if self.held is not None:
