@@ -267,19 +267,7 @@ class Planner:
             yield from self._lift()
             yield from self._withdraw()
             yield from move_to(station, LOOK, self.settings.travel_speed)
-        after = station.clock.now()
-
-        def detect() -> Detections:
-            frame = station.camera.read(FRAME_TIMEOUT)
-            while frame.timestamp < after:
-                frame = station.camera.read(FRAME_TIMEOUT)
-            return detect_blocks(frame, station.calibration)
-
-        job = station.run_job(detect)
-        yield Until(job.done, DETECT_TIMEOUT, "block detection")
-        if job.exception() is not None:
-            raise job.exception()
-        seen = job.result()
+        seen = yield from self._on_new_frame(detect_blocks, "block detection")
         self.scene = Detections(seen.blocks + tuple(self._still_hidden(seen)), seen.distractors)
         return self.scene
 
@@ -472,16 +460,21 @@ class Planner:
     def height_error(self) -> Routine:
         """How much higher (mm) the arm stands than its encoders say, seen on a frame taken after it stopped
         (``vision.arm_height``); None when the camera cannot tell."""
+        return (yield from self._on_new_frame(height_error, "measuring the arm's height"))
+
+    def _on_new_frame(self, analyse, what: str) -> Routine:
+        """``analyse(frame, calibration)`` of the first camera frame taken from now, off the state machine's
+        thread; returns its result and raises what it raised."""
         station, after = self.station, self.station.clock.now()
 
-        def measure() -> float | None:
+        def on_frame():
             frame = station.camera.read(FRAME_TIMEOUT)
             while frame.timestamp < after:
                 frame = station.camera.read(FRAME_TIMEOUT)
-            return height_error(frame, station.calibration)
+            return analyse(frame, station.calibration)
 
-        job = station.run_job(measure)
-        yield Until(job.done, DETECT_TIMEOUT, "the arm's height")
+        job = station.run_job(on_frame)
+        yield Until(job.done, DETECT_TIMEOUT, what)
         if job.exception() is not None:
             raise job.exception()
         return job.result()
