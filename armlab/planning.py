@@ -40,7 +40,7 @@ from armlab.kinematics.grasp import CUBE_PERIOD, GraspPlan, face_aligned_roll, p
 from armlab.kinematics.ik import solve_ik
 from armlab.kinematics.pose import approach_angles
 from armlab.motion import current_joints, move_to, set_gripper
-from armlab.routes import hub_route, obstruction, rise_first
+from armlab.routes import PASS_OVER_MM, hub_route, obstruction, rise_first
 from armlab.routines import Routine, RoutineError, Until
 from armlab.vision.arm_height import height_error
 from armlab.vision.blocks import Block, Detections, Distractor, detect_blocks
@@ -61,6 +61,8 @@ GRASP_TOLERANCE_MM = 5.0
 """A grasp is confirmed when the fingers stall within this of the block's edge (mm)."""
 APPROACH_MM = 45.0
 """Distance along the gripper axis covered slowly before a grasp or a release (mm)."""
+OVER_MARGIN_MM = 5.0
+"""How much higher (mm) than the least that clears it a route over something in the way goes."""
 TRAVEL_MARGIN_MM = 35.0
 """Height above everything seen (and the held block) at which the arm travels (mm)."""
 MIN_TRAVEL_Z = 90.0
@@ -373,8 +375,9 @@ class Planner:
         if thing is None:
             return
         goal = np.asarray(q, dtype=float)
-        for way in (rise_first, hub_route):
-            route = [current, *way(current, goal), goal]
+        over = thing.z + PASS_OVER_MM + hanging + OVER_MARGIN_MM
+        for way in (rise_first(current, goal, over), hub_route(current, goal)):
+            route = [current, *way, goal]
             if all(obstruction(a, b, things, hanging) is None for a, b in pairwise(route)):
                 for pose in route[1:-1]:
                     yield from move_to(self.station, pose, self.settings.travel_speed)

@@ -2,7 +2,8 @@
 
 The driver moves every joint on one time profile, so a move between two joint poses follows the straight line
 between them in joint space. ``obstruction`` samples that line and reports the first thing seen that the tip
-would hit. The ways round: ``rise_first`` goes straight up to the goal's height and then across; ``hub_route``
+would hit. The ways round: ``rise_first`` goes straight up to the goal's height (or over what is in the way,
+then comes down onto the goal); ``hub_route``
 draws in toward the waist axis at the present height, turns the waist there, rises to the height of the goal,
 then goes out to it level.
 """
@@ -22,8 +23,11 @@ PASS_BY_MM = 55.0
 PASS_OVER_MM = 10.0
 """The tip (or the bottom of what it holds) passes this far (mm) above anything it goes over."""
 CLOSER_MM = 20.0
-"""A move starting or ending beside something (below its top) may pass this much closer to it than it is there
-(mm): leaving it, swinging past it or coming down beside it, not sweeping into it."""
+"""A move starting beside something (below its top) may pass this much closer to it than it is there (mm):
+leaving it or swinging past it, not sweeping into it."""
+END_CLOSER_MM = 5.0
+"""A move ending beside something (below its top) may pass this much closer to it than it ends (mm): coming
+down beside it, not sweeping in on the way (a held block reaches 27 mm from the tip)."""
 WAY_SAMPLES = 16
 """Points along a move at which the tip is checked against what stands on the board."""
 HUB_RADIUS_MM = 110.0
@@ -35,9 +39,10 @@ TILT_STEP = math.radians(18.0)
 def obstruction(q_from, q_to, things, hanging_mm: float = 0.0):
     """The first of ``things`` (anything with x, y and top z, mm) that the tip, with ``hanging_mm`` of block
     below it, would hit on the joint-space move from ``q_from`` to ``q_to`` (rad); None when the way is clear.
-    Where the move starts or ends below the top of something, it may come no more than ``CLOSER_MM`` nearer to
-    it than it is there: leaving it, swinging past it or coming down beside it is allowed, sweeping into it is
-    not; a move that ends over a thing (setting a block on it) never counts it."""
+    Where the move starts below the top of something, it may come up to ``CLOSER_MM`` nearer to it than it
+    starts, and where it ends below its top, up to ``END_CLOSER_MM`` nearer than it ends: leaving it, swinging
+    past it or coming down beside it is allowed, sweeping into it is not; a move that ends over a thing
+    (setting a block on it) never counts it."""
 
     def below_top(tip, thing) -> bool:
         return tip[2] - hanging_mm < thing.z + PASS_OVER_MM
@@ -46,7 +51,8 @@ def obstruction(q_from, q_to, things, hanging_mm: float = 0.0):
         return math.hypot(tip[0] - thing.x, tip[1] - thing.y)
 
     def reach(thing) -> float:
-        ends = [distance(p, thing) - CLOSER_MM for p in (start, end) if below_top(p, thing)]
+        ends = [distance(p, thing) - closer for p, closer in ((start, CLOSER_MM), (end, END_CLOSER_MM))
+                if below_top(p, thing)]
         return min([PASS_BY_MM, *ends])
 
     q_from, q_to = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
@@ -60,15 +66,20 @@ def obstruction(q_from, q_to, things, hanging_mm: float = 0.0):
     return None
 
 
-def rise_first(current, goal) -> list[np.ndarray]:
-    """Joint poses (rad) from ``current`` to just before ``goal``: straight up to the goal's height first (left
-    out when not reachable or not higher)."""
-    T = fk_pox(np.asarray(current, dtype=float))
-    height = fk_pox(goal)[2, 3]
-    if height <= T[2, 3] + 10.0:
-        return []
-    risen = reach_tilting((T[0, 3], T[1, 3], height), T, current)
-    return [] if risen is None else [risen]
+def rise_first(current, goal, clear_z: float | None = None) -> list[np.ndarray]:
+    """Joint poses (rad) from ``current`` to just before ``goal``: straight up to the goal's height, or to
+    ``clear_z`` (mm, over what is in the way) when that is higher, and then across to above the goal (each left
+    out when not reachable or not needed)."""
+    T, T_goal = fk_pox(np.asarray(current, dtype=float)), fk_pox(goal)
+    height = max(T_goal[2, 3], -math.inf if clear_z is None else clear_z)
+    route = []
+    if height > T[2, 3] + 10.0:
+        risen = reach_tilting((T[0, 3], T[1, 3], height), T, current)
+        route += [] if risen is None else [risen]
+    if height > T_goal[2, 3] + 1.0:
+        above = reach_tilting((T_goal[0, 3], T_goal[1, 3], height), T_goal, route[-1] if route else current)
+        route += [] if above is None else [above]
+    return route
 
 
 def hub_route(current, goal) -> list[np.ndarray]:

@@ -2,7 +2,9 @@
 ``max_rate_hz`` times a second, so the video keeps its frame rate on two cores (tags take ~25 ms and blocks
 ~25 ms of 1280×720).
 
-Results are published as one immutable ``Overlays`` value that the frame worker reads for its overlays.
+Results are published as one immutable ``Overlays`` value that the frame worker reads for its overlays. Blocks
+are smoothed over successive frames (``BlockTracker``), so their outlines and readouts hold still; the tracks
+start afresh with every new calibration.
 Exceptions are caught: the message goes into ``Overlays.error`` and the log, and the thread goes on.
 """
 
@@ -17,6 +19,7 @@ from dataclasses import replace
 from armlab.errors import ArmLabError
 from armlab.gui.views import Overlays
 from armlab.vision.apriltags import TagDetector
+from armlab.vision.block_tracker import BlockTracker
 from armlab.vision.blocks import DetectionConfig, detect_blocks
 
 log = logging.getLogger(__name__)
@@ -42,6 +45,8 @@ class DetectionLoop:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._detector: TagDetector | None = None
+        self._tracker = BlockTracker()
+        self._tracked_under = None
 
     @property
     def latest(self) -> Overlays:
@@ -81,8 +86,11 @@ class DetectionLoop:
 
     def _blocks(self, frame, found: Overlays) -> Overlays:
         try:
-            config = self.config
-            blocks = detect_blocks(frame, self.calibration(), config)
+            config, calibration = self.config, self.calibration()
+            if calibration is not self._tracked_under:
+                self._tracker.reset()
+                self._tracked_under = calibration
+            blocks = self._tracker.update(detect_blocks(frame, calibration, config))
             return replace(found, blocks=blocks, blocks_frame=frame.frame_number, colors=config.colors, error="")
         except ArmLabError as error:
             return replace(found, blocks=None, error=f"Block detection: {error}")

@@ -19,7 +19,7 @@ from armlab.planning import EDGE_MM, GRASP_DEPTH_MM, RELEASE_CLEARANCE_MM, Plann
 from armlab.routines import Routine
 from armlab.tasks import scoring
 from armlab.tasks.arrange import arrange, recover, unstack
-from armlab.tasks.layouts import SORT_LARGE, SORT_SMALL, Slot, buffer_spots, line, rainbow, stack
+from armlab.tasks.layouts import RAINBOW, SORT_LARGE, SORT_SMALL, Slot, buffer_spots, line, rainbow, stack
 from armlab.tasks.rectangle import build_rectangle
 
 TOWER_SPOT = (0.0, 200.0)
@@ -33,6 +33,11 @@ FEED_SPOTS = ((-150.0, 150.0), (150.0, 150.0), (-200.0, 250.0), (200.0, 250.0))
 """Where, in simulation, a team member sets down the next block for To the sky (mm)."""
 STACK_SPOTS = ((-150.0, 230.0), (150.0, 230.0), (0.0, 250.0), (-200.0, 150.0), (200.0, 150.0))
 """Where Stack 'em high builds its stacks (mm), large on the first clear one, small on the next."""
+STACK_CLEARANCE_MM = 60.0
+"""How far (mm) a stack's spot should be from every distractor's centre."""
+RECTANGLE_CLEARANCE_MM = 90.0
+"""How far (mm) the arch and semicircle rectangle's spot should be from every other piece's centre: two arches
+turned any way, 64 mm long, reach 74 mm."""
 SKY_SAFE_HEIGHT = 8
 """From this many blocks up, To the sky stops at the first placement that goes wrong rather than risk the tower
 (the final tower is what scores)."""
@@ -43,6 +48,26 @@ LINE_FINGERS = math.pi / 2
 """Finger axis (rad) while placing into a line along x: across the line, clear of the neighbours."""
 LINE_PRECISION_MM = 4.0
 """How close to its slot a block in a line is set (mm): the gap to its neighbours is 10 mm."""
+LINE_SHIFTS = (0.0, -30.0, 30.0, -60.0, 60.0)
+"""Sideways shifts (mm) a line may take, after its other rows, to keep clear of distractors."""
+LINE_CLEARANCE_MM = 50.0
+"""How far (mm) every slot of a line should stand from a distractor's centre."""
+
+
+@dataclass(frozen=True)
+class LineSpec:
+    """Where a Line 'em up line may go (mm): its rows in order of preference, first slot x, pitch, block size,
+    and the radius round its centre kept free of set-aside blocks."""
+
+    rows: tuple[float, ...]
+    x0: float
+    pitch: float
+    size: str
+    keep_mm: float
+
+
+LARGE_LINE = LineSpec((320.0, 340.0, 300.0), -120.0, 48.0, "large", 170.0)
+SMALL_LINE = LineSpec((220.0, 200.0, 240.0, 180.0), -105.0, 42.0, "small", 160.0)
 
 
 @dataclass(frozen=True)
@@ -125,36 +150,50 @@ def pick_n_stack(station, level: int) -> Routine:
     return status
 
 
-def _clear_line(planner: Planner, rows, x0: float, pitch: float, size: str) -> list[Slot]:
-    """The rainbow line of the ``size`` blocks seen, on the first of ``rows`` (y mm) clear of distractors."""
-    colors = rainbow(_seen(planner, size))
-    for y in rows:
-        slots = line(y, x0, pitch, size, colors)
-        if all(math.hypot(d.x - s.x, d.y - s.y) > 50.0 for d in planner.scene.distractors for s in slots):
-            return slots
-    return line(rows[0], x0, pitch, size, colors)
+def _line_row(planner: Planner, line_: LineSpec) -> tuple[float, float]:
+    """Row y and first slot x (mm) for ``line_``: its first row and shift whose slots all stand further than
+    ``LINE_CLEARANCE_MM`` from every distractor seen, or else the one farthest from them."""
+    def clearance(y: float, x0: float) -> float:
+        return min((math.hypot(d.x - (x0 + k * line_.pitch), d.y - y) for d in planner.scene.distractors
+                    for k in range(len(RAINBOW))), default=math.inf)
+
+    options = [(y, line_.x0 + shift) for shift in LINE_SHIFTS for y in line_.rows]
+    return next((o for o in options if clearance(*o) > LINE_CLEARANCE_MM), max(options, key=lambda o: clearance(*o)))
 
 
 def line_em_up(station, level: int) -> Routine:
-    """Rainbow lines: large near y = 320, small near y = 220, each on a row clear of distractors (W24 Event 3)."""
+    """Rainbow lines, large near y = 320 and small near y = 220, each on a row clear of distractors (W24 Event
+    3); pre-stacked blocks are taken apart onto spots off both lines first."""
     planner, start = yield from _begin(station)
-    keep = [(0.0, 320.0, 170.0), (0.0, 210.0, 160.0)]
+    lines = [LARGE_LINE, SMALL_LINE] if level > 1 else [LARGE_LINE]
+    rows = [_line_row(planner, spec) for spec in lines]
+    middle = (len(RAINBOW) - 1) / 2
+    keep = [(x0 + middle * spec.pitch, y, spec.keep_mm) for spec, (y, x0) in zip(lines, rows, strict=True)]
     spare = buffer_spots(keep_out=keep)
     yield from unstack(planner, spare, start + EVENTS["line_em_up"].time_limit_s)
-    slots = _clear_line(planner, (320.0, 340.0, 300.0), -120.0, 48.0, "large")
-    if level > 1:
-        slots += _clear_line(planner, (220.0, 200.0, 240.0, 180.0), -105.0, 42.0, "small")
+    slots = []
+    for spec, (y, x0) in zip(lines, rows, strict=True):
+        slots += line(y, x0, spec.pitch, spec.size, rainbow(_seen(planner, spec.size)))
     return (yield from arrange(planner, slots, spare, start + EVENTS["line_em_up"].time_limit_s, LINE_FINGERS,
                                LINE_PRECISION_MM))
+
+
+def _clear_spot(planner: Planner, spots, radius: float) -> tuple[float, float]:
+    """The first of ``spots`` (x, y mm) further than ``radius`` from every distractor seen, or else the one
+    farthest from them."""
+    def clearance(spot) -> float:
+        return min((math.hypot(d.x - spot[0], d.y - spot[1]) for d in planner.scene.distractors), default=math.inf)
+
+    return next((p for p in spots if clearance(p) > radius), max(spots, key=clearance))
 
 
 def stack_em_high(station, level: int) -> Routine:
     """Rainbow stacks, red at the bottom, on the first of STACK_SPOTS clear of distractors (W24 Event 4); at L3
     the small stack, then the arches and semicircles as one rectangle on the spot a large stack would take."""
     planner, start = yield from _begin(station)
-    clear = [(x, y) for x, y in STACK_SPOTS
-             if all(math.hypot(d.x - x, d.y - y) > 60.0 for d in planner.scene.distractors)] + list(STACK_SPOTS)
-    spots = {"large": clear[0], "small": next(p for p in clear if p != clear[0])}
+    large = _clear_spot(planner, STACK_SPOTS, RECTANGLE_CLEARANCE_MM if level == 3 else STACK_CLEARANCE_MM)
+    spots = {"large": large, "small": _clear_spot(planner, [p for p in STACK_SPOTS if p != large],
+                                                  STACK_CLEARANCE_MM)}
     spare = buffer_spots(keep_out=[(x, y, 60.0) for x, y in spots.values()])
     deadline = start + EVENTS["stack_em_high"].time_limit_s
     yield from unstack(planner, spare, deadline)
@@ -176,15 +215,16 @@ def _usable(planner: Planner, tower, blocked) -> list:
             and all(math.hypot(b.x - x, b.y - y) > 20 for x, y in blocked)]
 
 
-def _feed(station, planner: Planner, tower, blocked) -> None:
-    """Simulation only: like a team member, set a large block down on a free feed spot when no usable one is
-    left."""
-    if _usable(planner, tower, blocked) or station.workcell is None:
-        return
+def _feed(station, planner: Planner) -> bool:
+    """Simulation only: like a team member, set a large block down on a free feed spot; False when there is
+    no simulated world to do it in."""
+    if station.workcell is None:
+        return False
     world = station.workcell.world
     spot = planner.free_spot("large", FEED_SPOTS)
     new_id = max(o.id for o in world.objects) + 1
     world.add(SimObject(new_id, "cube", "red", "large", *spot, 0.0, 0.0, default_dims("cube", "large")))
+    return True
 
 
 def _tower_spot(planner: Planner) -> tuple[float, float]:
@@ -198,7 +238,8 @@ def _tower_spot(planner: Planner) -> tuple[float, float]:
 
 def to_the_sky(station, level: int) -> Routine:
     """As high a tower of large blocks as the arm can reach (bonus event); blocks are never taken from
-    next to the tower."""
+    next to the tower. Each round starts from what the camera saw last (after the placement, or the
+    recovery)."""
     planner, start = yield from _begin(station)
     tower = _tower_spot(planner)
     planner.reserved.append((*tower, TOWER_CLEARANCE_MM))
@@ -209,8 +250,6 @@ def to_the_sky(station, level: int) -> Routine:
     while failures <= SKY_RETRIES:
         if station.clock.now() > deadline:
             return f"time is up with a tower of {height}"
-        _feed(station, planner, tower, blocked)
-        yield from planner.look()
         top = planner.block_at(*tower, radius=30.0)
         if top is not None and height:
             tower = (top.x, top.y)  # follow the tower where it stands
@@ -221,6 +260,9 @@ def to_the_sky(station, level: int) -> Routine:
         if height >= limit:
             return f"tower of {height} blocks, the arm's limit"
         loose = _usable(planner, tower, blocked)
+        if not loose and _feed(station, planner):
+            yield from planner.look()
+            loose = _usable(planner, tower, blocked)
         if not loose:
             return f"tower of {height}: no more blocks"
         block = max(loose, key=lambda b: math.hypot(b.x - tower[0], b.y - tower[1]))

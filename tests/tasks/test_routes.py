@@ -73,14 +73,18 @@ def test_a_move_from_beside_a_tower_may_leave_it_but_not_sweep_into_it():
 
 
 def test_a_move_ending_beside_a_tower_may_come_down_beside_it_but_not_sweep_into_it():
-    """A side placement on a 12-block tower: the move from a pick up to the pose 58 mm in front of the
-    tower's top, the held block's bottom just under it, swings through the tower's upper blocks; rising
-    first clears it. Coming straight down beside it is allowed."""
-    tower = Thing(0.0, 211.0, 455.0)
-    start = solve_ik((-154.0, 151.0, 250.0), math.pi / 2).best
-    side = solve_ik((-2.0, 153.0, 486.0), 0.03).best
+    """A side placement on a 12-block tower: the move from a pick up to the pose 53 mm in front of the
+    tower's top, the held block's bottom just under it, swings the block into the tower's upper blocks, and so
+    does rising to that height first; rising over the tower, across and down clears it. Coming straight down
+    beside it is allowed."""
+    tower = Thing(-2.0, 194.0, 456.0)
+    start = solve_ik((-150.0, 150.0, 250.0), math.pi / 2).best
+    side = solve_ik((0.0, 141.0, 486.0), 0.03).best
     assert obstruction(start, side, [tower], hanging_mm=24.0) == tower
-    route = [start, *rise_first(start, side), side]
-    assert all(obstruction(a, b, [tower], hanging_mm=24.0) is None for a, b in pairwise(route))
-    beside = solve_ik((-2.0, 153.0, 420.0), 0.03).best
+    level = [start, *rise_first(start, side), side]
+    assert any(obstruction(a, b, [tower], hanging_mm=24.0) for a, b in pairwise(level))
+    over = [start, *rise_first(start, side, clear_z=495.0), side]
+    assert len(over) == 4 and fk_pox(over[2])[2, 3] == pytest.approx(495.0, abs=1.0)
+    assert all(obstruction(a, b, [tower], hanging_mm=24.0) is None for a, b in pairwise(over))
+    beside = solve_ik((0.0, 141.0, 420.0), 0.03).best
     assert obstruction(side, beside, [tower], hanging_mm=24.0) is None
