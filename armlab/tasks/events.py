@@ -40,7 +40,7 @@ RECTANGLE_CLEARANCE_MM = 90.0
 turned any way, 64 mm long, reach 74 mm."""
 SKY_SAFE_HEIGHT = 8
 """From this many blocks up, To the sky stops at the first placement that goes wrong rather than risk the tower
-(the final tower is what scores)."""
+(the final tower is what scores); a way refused before anything moved is no risk: the block is set aside."""
 SKY_RETRIES = 3
 """Placements To the sky may fail (and be retried) before it gives up; blocks the tower cuts off are skipped
 without counting."""
@@ -271,12 +271,13 @@ def to_the_sky(station, level: int) -> Routine:
             yield from planner.transfer(block, *tower, height * EDGE_MM["large"], spare_spots=spare)
         except ArmLabError as error:
             station.machine.say(f"To the sky: {error}; going on")
-            if isinstance(error, RouteBlockedError) and planner.held is None:
+            refused = isinstance(error, RouteBlockedError)  # nothing moved
+            if refused and planner.held is None:
                 blocked.append((block.x, block.y))  # the tower stands in its way: use the others
             else:
                 failures += 1
             yield from recover(planner, spare)
-            if failures and height >= SKY_SAFE_HEIGHT:
+            if not refused and height >= SKY_SAFE_HEIGHT:
                 return f"tower of {height} blocks: stopped after a placement went wrong, before risking it"
     return f"tower of {height} blocks; {failures} placements went wrong"
 
