@@ -3,9 +3,8 @@
 The driver moves every joint on one time profile, so a move between two joint poses follows the straight line
 between them in joint space. ``obstruction`` samples that line and reports the first thing seen that the tip
 would hit. The ways round: ``rise_first`` goes straight up to the goal's height (or over what is in the way,
-then comes down onto the goal); ``hub_route``
-draws in toward the waist axis at the present height, turns the waist there, rises to the height of the goal,
-then goes out to it level.
+then across and down onto the goal); ``hub_route`` draws in toward the waist axis at the present height, turns
+the waist there, rises to the height of the goal, then goes out to it level.
 """
 
 from __future__ import annotations
