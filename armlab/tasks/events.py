@@ -150,15 +150,22 @@ def pick_n_stack(station, level: int) -> Routine:
     return status
 
 
+def _first_clear(planner: Planner, options, points_of, radius: float):
+    """The first of ``options`` whose points (``points_of(option)``, x, y mm) all stand further than ``radius``
+    from every distractor seen, or else the one farthest from them."""
+    def clearance(option) -> float:
+        return min((math.hypot(d.x - x, d.y - y) for d in planner.scene.distractors for x, y in points_of(option)),
+                   default=math.inf)
+
+    return next((o for o in options if clearance(o) > radius), max(options, key=clearance))
+
+
 def _line_row(planner: Planner, line_: LineSpec) -> tuple[float, float]:
     """Row y and first slot x (mm) for ``line_``: its first row and shift whose slots all stand further than
     ``LINE_CLEARANCE_MM`` from every distractor seen, or else the one farthest from them."""
-    def clearance(y: float, x0: float) -> float:
-        return min((math.hypot(d.x - (x0 + k * line_.pitch), d.y - y) for d in planner.scene.distractors
-                    for k in range(len(RAINBOW))), default=math.inf)
-
     options = [(y, line_.x0 + shift) for shift in LINE_SHIFTS for y in line_.rows]
-    return next((o for o in options if clearance(*o) > LINE_CLEARANCE_MM), max(options, key=lambda o: clearance(*o)))
+    return _first_clear(planner, options, lambda o: [(o[1] + k * line_.pitch, o[0]) for k in range(len(RAINBOW))],
+                        LINE_CLEARANCE_MM)
 
 
 def line_em_up(station, level: int) -> Routine:
@@ -178,22 +185,14 @@ def line_em_up(station, level: int) -> Routine:
                                LINE_PRECISION_MM))
 
 
-def _clear_spot(planner: Planner, spots, radius: float) -> tuple[float, float]:
-    """The first of ``spots`` (x, y mm) further than ``radius`` from every distractor seen, or else the one
-    farthest from them."""
-    def clearance(spot) -> float:
-        return min((math.hypot(d.x - spot[0], d.y - spot[1]) for d in planner.scene.distractors), default=math.inf)
-
-    return next((p for p in spots if clearance(p) > radius), max(spots, key=clearance))
-
-
 def stack_em_high(station, level: int) -> Routine:
     """Rainbow stacks, red at the bottom, on the first of STACK_SPOTS clear of distractors (W24 Event 4); at L3
     the small stack, then the arches and semicircles as one rectangle on the spot a large stack would take."""
     planner, start = yield from _begin(station)
-    large = _clear_spot(planner, STACK_SPOTS, RECTANGLE_CLEARANCE_MM if level == 3 else STACK_CLEARANCE_MM)
-    spots = {"large": large, "small": _clear_spot(planner, [p for p in STACK_SPOTS if p != large],
-                                                  STACK_CLEARANCE_MM)}
+    large = _first_clear(planner, STACK_SPOTS, lambda p: [p],
+                         RECTANGLE_CLEARANCE_MM if level == 3 else STACK_CLEARANCE_MM)
+    spots = {"large": large, "small": _first_clear(planner, [p for p in STACK_SPOTS if p != large], lambda p: [p],
+                                                   STACK_CLEARANCE_MM)}
     spare = buffer_spots(keep_out=[(x, y, 60.0) for x, y in spots.values()])
     deadline = start + EVENTS["stack_em_high"].time_limit_s
     yield from unstack(planner, spare, deadline)

@@ -18,6 +18,7 @@ import numpy as np
 
 from armlab.kinematics.arm_shape import arm_solids
 from armlab.vision.calibration import Calibration
+from armlab.vision.workspace import solid_points
 
 MEASURED_PARTS = ("wrist", "gripper_body")
 """Solids whose upward faces are measured."""
@@ -56,13 +57,6 @@ def _silhouette(cal: Calibration, points: np.ndarray) -> np.ndarray:
     return mask
 
 
-def _corners(solid) -> np.ndarray:
-    """The eight corners (mm) of a solid's box (a cylinder's bounding box)."""
-    half = np.asarray(solid.half_extents, float)
-    local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
-    return local @ solid.pose[:3, :3].T + solid.pose[:3, 3]
-
-
 def height_error(frame, cal: Calibration) -> float | None:
     """Seen minus expected height (mm) of the arm's upward wrist and gripper faces in ``frame`` (negative: the
     arm stands lower than its encoders say); None when the frame has no joint angles or too few such pixels
@@ -81,7 +75,7 @@ def height_error(frame, cal: Calibration) -> float | None:
         mask = _silhouette(cal, corners)
         face_depth = float(np.max(corners @ to_camera + cal.T_camera_world[2, 3]))
         for other in solids:
-            points = _corners(other)
+            points = solid_points(other)
             if other is not solid and float(np.min(points @ to_camera + cal.T_camera_world[2, 3])) < face_depth:
                 mask[_silhouette(cal, points) > 0] = 0
         rows, cols = np.nonzero(mask)

@@ -59,7 +59,7 @@ def board_mask(cal: Calibration, board: BoardLayout, height_mm: float = MAX_HEIG
     return mask
 
 
-def _solid_points(solid, margin_mm: float) -> np.ndarray:
+def solid_points(solid, margin_mm: float = 0.0) -> np.ndarray:
     """World points (N×3) on the hull of a solid grown by ``margin_mm``."""
     hx, hy, hz = np.asarray(solid.half_extents, float) + margin_mm
     if solid.kind == "cylinder":
@@ -77,7 +77,7 @@ def arm_depth(cal: Calibration, joints, gripper_mm: float | None, margin_mm: flo
     solids = arm_solids(np.asarray(joints, float), 30.0 if gripper_mm is None else float(gripper_mm))
     depth = np.full((cal.height, cal.width), np.inf, np.float32)
     for solid in solids:
-        points = _solid_points(solid, margin_mm)
+        points = solid_points(solid, margin_mm)
         pixels = np.round(cal.world_to_pixel(points)).astype(np.int32)
         near = float(np.min(points @ cal.T_camera_world[2, :3] + cal.T_camera_world[2, 3]))
         x, y, w, h = cv2.boundingRect(pixels)
