@@ -136,7 +136,12 @@ class PlanningError(RoutineError):
 
 
 class GraspMissed(PlanningError):
-    """The fingers closed without the block between them."""
+    """The fingers closed without the block between them; ``finger_yaw`` (rad, world) is the direction they
+    closed along."""
+
+    def __init__(self, message: str, finger_yaw: float):
+        super().__init__(message)
+        self.finger_yaw = finger_yaw
 
 
 class BlockDropped(PlanningError):
@@ -450,11 +455,12 @@ class Planner:
         self._forget(block)
         if not arm.grasp_confirmed(edge - GRASP_TOLERANCE_MM, edge + GRASP_TOLERANCE_MM):
             opening = arm.gripper_opening_mm or 0.0
+            fingers = fk_pox(path.poses[-1])[:2, 1]
             yield from set_gripper(self.station, "open")
             yield from self._retreat(path)
             raise GraspMissed(f"missed the {block.color} {block.size} block at ({block.x:.0f}, {block.y:.0f}) mm: "
                               f"the fingers closed to {opening:.0f} mm, expected {edge:.0f} ± "
-                              f"{GRASP_TOLERANCE_MM:.0f} mm")
+                              f"{GRASP_TOLERANCE_MM:.0f} mm", math.atan2(fingers[1], fingers[0]))
         self.held = Held(block.color, block.size, edge, z - (block.z - height), np.array([block.x, block.y]),
                          np.array([x, y, z]), pad_axis(fk_pox(path.poses[-1])), block.kind)
         yield from self._retreat(path)
@@ -605,11 +611,14 @@ class Planner:
     def _move(self, block: Block, x: float, y: float, expected: float, finger_yaw: float | None, spare_spots,
               attempts: int, pick_yaw: float | None = None, nominal=None, confirm: bool = True) -> Routine:
         """One pick and place of ``block`` onto (x, y) on a surface at ``expected`` mm, retried ``attempts``
-        times; ``pick_yaw`` fixes the finger axis of the grasp (rad). Blocks in the way at (x, y), or at the
-        ``nominal`` target a staged placement is near, are moved aside first. Returns the placed Block as seen
-        (None without ``confirm``)."""
+        times; ``pick_yaw`` fixes the finger axis of the grasp (rad). Without it, a cube whose grasp missed is
+        taken across its other pair of faces next: the tip's error across the fingers, which they do not take
+        up, becomes one along them, which they do. Blocks in the way at (x, y), or at the ``nominal`` target a
+        staged placement is near, are moved aside first. Returns the placed Block as seen (None without
+        ``confirm``)."""
         spots = [(x, y)] if nominal is None else [(x, y), nominal]
         last: PlanningError | None = None
+        turn_on_miss = pick_yaw is None and block.kind == "cube"
         for attempt in range(attempts):
             try:
                 obstacle = next(filter(None, (self._obstacle(*p, expected, block, finger_yaw) for p in spots)),
@@ -623,6 +632,8 @@ class Planner:
                 return (yield from self.confirm(x, y, expected, release)) if confirm else None
             except PlanningError as error:
                 last = error
+                if isinstance(error, GraspMissed) and turn_on_miss:
+                    pick_yaw = error.finger_yaw + math.pi / 2.0
                 self.station.machine.say(f"{error}; looking again")
                 yield from self.look()
                 placed = self.placed(block.color, block.size, x, y, expected, block.kind)

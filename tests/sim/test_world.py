@@ -181,6 +181,18 @@ def test_the_fingers_centre_an_off_centre_block_as_they_close(rig):
     assert world.get(1).x == pytest.approx(6.0, abs=0.1)
 
 
+@pytest.mark.parametrize(("dx", "dy", "grasped"), [(14.0, 0.0, True), (-14.0, 0.0, True), (0.0, 14.0, False)])
+def test_a_small_block_off_the_tip_is_grasped_when_it_lies_between_the_fingers(rig, dx, dy, grasped):
+    """Fingers along x open 54 mm: a 25 mm block 14 mm off along them still fits between them and is pushed
+    onto the tip; 14 mm off across them, the pads close past it."""
+    world, drv, _ = rig(cube(1, dx, 250 + dy, size="small"))
+    pick(drv, 0, 250, 25.0, depth=10.0)
+    assert (world.held_id == 1) is grasped
+    if grasped:
+        assert world.get(1).x == pytest.approx(0.0, abs=0.1)
+    assert "collision" not in kinds(world)
+
+
 @pytest.mark.parametrize(
     ("kind", "size", "width"),
     [("cube", "small", 25.0), ("cylinder", "small", 25.0), ("cube", "large", 38.0)],

@@ -31,8 +31,9 @@ def make_station(tmp_path):
     """Build a started (initialised, calibrated) station on ``scene``; closed after the test."""
     stations = []
 
-    def make(scene, seed=0, calibrate=True):
-        station = simulated_station(tmp_path / f"station{len(stations)}", scene=scene, seed=seed, speed=SPEED)
+    def make(scene, seed=0, calibrate=True, imperfections=None):
+        station = simulated_station(tmp_path / f"station{len(stations)}", scene=scene, seed=seed, speed=SPEED,
+                                    imperfections=imperfections)
         stations.append(station)
         if calibrate:
             status = _run(station, "initialize", start_up(station))

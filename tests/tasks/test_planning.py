@@ -1,12 +1,13 @@
 """Pick and place from detections on the simulated arm (realistic imperfections): recovery from a missed
-grasp and from an occupied target, an unreachable target that moves nothing, and placements checked by one
-look after a pass."""
+grasp (also one off the tip across the fingers) and from an occupied target, an unreachable target that moves
+nothing, and placements checked by one look after a pass."""
 
 import math
 
 import numpy as np
 
-from armlab.hardware.sim.world import SimObject, default_dims
+from armlab.correction import Correction
+from armlab.hardware.sim.world import ArmImperfections, SimObject, default_dims
 from armlab.motion import current_joints
 from armlab.planning import Planner
 from armlab.tasks.arrange import arrange
@@ -120,3 +121,27 @@ def test_a_block_on_another_far_out_is_grasped_clear_of_the_one_below(make_stati
     assert red.upright and _near(red, (-345.0, 0.0), 1.0), red
     assert green.upright and green.z == 0.0 and _near(green, (-150.0, 200.0)), green
     assert any("grasping higher" in m for m in said), said
+
+
+def test_a_grasp_missed_across_the_fingers_is_taken_across_the_other_faces(make_station, run):
+    """On an exact arm, a correction 14 mm wrong along the reach sends the tip beside a small block across the
+    fingers (the least wrist turn closes them across the reach): the pads miss it. The next grasp closes them
+    along the reach, and the fingers take the same 14 mm up."""
+    small = default_dims("cube", "small")
+    station = make_station([SimObject(1, "cube", "green", "small", 150.0, 150.0, 0.0, math.pi / 4, small)],
+                           imperfections=ArmImperfections.ideal())
+    world = station.workcell.world
+    planner = Planner(station, correction=Correction(theta=np.array([14.0, 0, 0, 0, 0, 0, 0])))
+    said = []
+    station.machine.subscribe(lambda state, message: said.append(message))
+
+    def scenario():
+        yield from planner.look()
+        placed = yield from planner.transfer(planner.find("green", "small"), *TARGET, 0.0)
+        return f"placed at {placed.x:.0f}, {placed.y:.0f}"
+
+    status = run(station, "click_grab", scenario())
+    assert status.startswith("placed"), (status, said, world.events)
+    assert sum("missed the green small block" in m for m in said) == 1, said
+    assert [e.kind for e in world.events].count("grasp") == 1, world.events
+    assert "collision" not in [e.kind for e in world.events], world.events

@@ -21,8 +21,9 @@ supports things and is collided with, but never grasped nor pushed.
 **Physics** (``World.step``, fed with the servos' encoder angles) is just enough for pick and place:
 
 - The tip pose is FK of the *true* joints (``ArmImperfections``). The fingers close along the tip's y axis.
-- When the tip is inside an object at least ``GRIP_DEPTH_MM`` below its top with both pads clear of it, the
-  object is between the fingers: the gripper servo gets a stall limit at the object's width across the finger
+- When the tip is at least ``GRIP_DEPTH_MM`` below an object's top, the line through it along the finger axis
+  crosses the object and the object fits between the open fingers (the pads clear of it), the object is
+  between the fingers: the gripper servo gets a stall limit at the object's width across the finger
   axis (``set_stall_limit(angle_from_opening(width))``), closing fingers centre it, and once the opening is
   down to the width it is grasped. It and whatever rests on it then move rigidly with the tip (upright, turning
   with the finger axis); pressed onto a support it slips up between the fingers rather than sinking in.
@@ -483,13 +484,23 @@ def width_across(obj: SimObject, axis: np.ndarray) -> float:
     return float(np.ptp(obj.corners @ axis))
 
 
-def between_faces(obj: SimObject, tip: np.ndarray) -> bool:
-    """True when the tip is inside ``obj`` deep enough below its top for finger pads to hold it."""
-    return (
-        not obj.fixed
-        and obj.bottom - 1.0 <= tip[2] <= obj.top - GRIP_DEPTH_MM
-        and inside_depth(obj.footprint, tip) >= 0.0
-    )
+def between_faces(obj: SimObject, tip: np.ndarray, fingers: np.ndarray) -> bool:
+    """True when the tip is deep enough below ``obj``'s top for finger pads to hold it and the line through the
+    tip along the finger axis ``fingers`` (unit, world) crosses ``obj``'s footprint, so closing pads meet it;
+    for fingers one above the other, when the tip is inside the footprint."""
+    if obj.fixed or not obj.bottom - 1.0 <= tip[2] <= obj.top - GRIP_DEPTH_MM:
+        return False
+    horizontal = math.hypot(fingers[0], fingers[1])
+    if horizontal < 1e-6:
+        return inside_depth(obj.footprint, tip) >= 0.0
+    across = np.array([-fingers[1], fingers[0]]) / horizontal
+    spread = obj.footprint @ across
+    return float(spread.min()) <= float(tip[:2] @ across) <= float(spread.max())
+
+
+def offset_along(obj: SimObject, tip: np.ndarray, fingers: np.ndarray) -> float:
+    """Horizontal distance (mm) of ``obj``'s footprint centre from the tip along the finger axis."""
+    return abs(float((polygon_centroid(obj.footprint) - tip[:2]) @ fingers[:2]))
 
 
 class _Grip:
@@ -686,12 +697,11 @@ class World:
         T[2, 3] = max(T[2, 3], -min(FINGER_SAMPLES_MM))
         tip, f = T[:3, 3], T[:3, 1]
         candidate = self._objects.get(self._candidate) if self._candidate is not None else None
-        if candidate is None or not between_faces(candidate, tip):
-            candidate = None
-            for obj in self._objects.values():
-                if between_faces(obj, tip) and self._pads_clear(obj, tip, f, opening):
-                    candidate = obj
-                    break
+        if candidate is None or not (between_faces(candidate, tip, f)
+                                     and offset_along(candidate, tip, f) <= opening / 2.0):
+            fitting = [obj for obj in self._objects.values()
+                       if between_faces(obj, tip, f) and self._pads_clear(obj, tip, f, opening)]
+            candidate = min(fitting, key=lambda obj: offset_along(obj, tip, f), default=None)
         self._candidate = candidate.id if candidate else None
         if candidate is None:
             self._set_stall(None)
@@ -703,8 +713,7 @@ class World:
             self._grasp(self._centre(candidate, tip, f, width), T, width, now)
 
     def _pads_clear(self, obj: SimObject, tip: np.ndarray, f: np.ndarray, opening: float) -> bool:
-        offset = abs(float((polygon_centroid(obj.footprint) - tip[:2]) @ f[:2]))
-        return offset + width_across(obj, f) / 2.0 <= opening / 2.0 + CONTACT_MARGIN_MM
+        return offset_along(obj, tip, f) + width_across(obj, f) / 2.0 <= opening / 2.0 + CONTACT_MARGIN_MM
 
     def _centre(self, obj: SimObject, tip: np.ndarray, f: np.ndarray, opening: float) -> SimObject:
         """Let the closing fingers push ``obj`` along the finger axis until it fits between them."""
