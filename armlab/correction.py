@@ -109,10 +109,11 @@ class Correction:
             return np.zeros((0, PARAMETERS)), np.zeros(0)
         return np.vstack([a for a, _ in rows]), np.concatenate([b for _, b in rows])
 
-    def learn(self, sample: Sample) -> None:
-        """Add a placement and refit; a sample the model misses by more than ``OUTLIER_MM`` is dropped."""
+    def learn(self, sample: Sample, measured: bool = False) -> None:
+        """Add a placement and refit; a sample the model misses by more than ``OUTLIER_MM`` is dropped, unless
+        it was ``measured``: set down to show an error the model has not seen."""
         A, y = sample.equations()
-        if self.samples and float(np.linalg.norm(A @ self.theta - y)) > OUTLIER_MM:
+        if self.samples and not measured and float(np.linalg.norm(A @ self.theta - y)) > OUTLIER_MM:
             return
         self.samples.append(sample)
         A, y = self._design()

@@ -84,6 +84,8 @@ FLOOR_TIP_Z = 3.0
 """Lowest tip height commanded (mm)."""
 LOOK_TIP = (0.0, 80.0, 200.0)
 """Where the tip waits while the camera looks: high over the arm's mount, out of the board's view (mm)."""
+STILL_MM = 5.0
+"""A block seen again this close to where it was (mm) after a missed grasp has not moved: the arm missed it."""
 PLACE_TOLERANCE_MM = 30.0
 """How far from its target a placed block may be found and still count as placed (mm)."""
 RELOCATE_MM = 80.0
@@ -533,9 +535,11 @@ class Planner:
         self.station.machine.say(f"the gripper reads {arm.gripper_opening_mm or 0.0:.0f} mm after opening on the "
                                  f"{held.color} block ({arm.gripper_status}); checking with the camera")
 
-    def confirm(self, x: float, y: float, support_z: float, release: Release) -> Routine:
+    def confirm(self, x: float, y: float, support_z: float, release: Release, measured: bool = False
+                ) -> Routine:
         """Look, find the block of ``release`` near (x, y) on ``support_z``, learn the arm's error from where it
-        landed; returns the Block. Raises BlockDropped when it is not there (fallen, toppled)."""
+        landed (``measured``: see ``Correction.learn``); returns the Block. Raises BlockDropped when it is not
+        there (fallen, toppled)."""
         color, size, kind = release.held.color, release.held.size, release.held.kind
         yield from self.look()
         block = self.placed(color, size, x, y, support_z, kind)
@@ -547,7 +551,7 @@ class Planner:
         held = release.held
         if release.pad is not None:
             self.correction.learn(Sample(release.sent, np.array([block.x, block.y]), release.pad, held.seen,
-                                         held.grasp, held.pad))
+                                         held.grasp, held.pad), measured)
         return block
 
     def placed(self, color: str, size: str, x: float, y: float, support_z: float, kind: str = "cube"
@@ -611,14 +615,15 @@ class Planner:
     def _move(self, block: Block, x: float, y: float, expected: float, finger_yaw: float | None, spare_spots,
               attempts: int, pick_yaw: float | None = None, nominal=None, confirm: bool = True) -> Routine:
         """One pick and place of ``block`` onto (x, y) on a surface at ``expected`` mm, retried ``attempts``
-        times; ``pick_yaw`` fixes the finger axis of the grasp (rad). Without it, a cube whose grasp missed is
-        taken across its other pair of faces next: the tip's error across the fingers, which they do not take
-        up, becomes one along them, which they do. Blocks in the way at (x, y), or at the ``nominal`` target a
-        staged placement is near, are moved aside first. Returns the placed Block as seen (None without
-        ``confirm``)."""
+        times; ``pick_yaw`` fixes the finger axis of the grasp (rad). Without it, a cube whose grasp missed and
+        that is seen where it was is taken across its other pair of faces next: the tip's error across the
+        fingers, which they do not take up, becomes one along them, which they do. Held centred then, it is set
+        straight back down and seen (``_set_back``) before it is taken across the usual faces again. Blocks in
+        the way at (x, y), or at the ``nominal`` target a staged placement is near, are moved aside first.
+        Returns the placed Block as seen (None without ``confirm``)."""
         spots = [(x, y)] if nominal is None else [(x, y), nominal]
         last: PlanningError | None = None
-        turn_on_miss = pick_yaw is None and block.kind == "cube"
+        turn_on_miss, turned = pick_yaw is None and block.kind == "cube", False
         for attempt in range(attempts):
             try:
                 obstacle = next(filter(None, (self._obstacle(*p, expected, block, finger_yaw) for p in spots)),
@@ -628,12 +633,14 @@ class Planner:
                     continue
                 if self.held is None:
                     yield from self.pick(block, RETRY_DEPTH_MM[attempt % len(RETRY_DEPTH_MM)], pick_yaw)
+                    if turned:
+                        block = yield from self._set_back(block)
+                        pick_yaw, turned = None, False
+                        yield from self.pick(block)
                 release = yield from self.place(x, y, expected, finger_yaw)
                 return (yield from self.confirm(x, y, expected, release)) if confirm else None
             except PlanningError as error:
                 last = error
-                if isinstance(error, GraspMissed) and turn_on_miss:
-                    pick_yaw = error.finger_yaw + math.pi / 2.0
                 self.station.machine.say(f"{error}; looking again")
                 yield from self.look()
                 placed = self.placed(block.color, block.size, x, y, expected, block.kind)
@@ -646,8 +653,20 @@ class Planner:
                 if self._reserved_at(found.x, found.y):
                     raise RoutineError(f"{error}; it now lies at ({found.x:.0f}, {found.y:.0f}) mm, in a reserved "
                                        "spot no block is taken from") from error
+                if (isinstance(error, GraspMissed) and turn_on_miss
+                        and math.hypot(found.x - block.x, found.y - block.y) < STILL_MM):
+                    pick_yaw, turned = error.finger_yaw + math.pi / 2.0, True
                 block = found
         raise RoutineError(f"gave up moving the {block.color} {block.size} block after {attempts} attempts: {last}")
+
+    def _set_back(self, block: Block) -> Routine:
+        """Set the held ``block`` straight back down where it was seen and look; returns it as seen. Taken
+        across its other faces after a miss, it was held centred on the tip along the arm's reach, so where it
+        lands shows the error along the reach, which grasps across the reach cancel out of every landing and
+        the correction has not seen: that landing is learned as measured."""
+        support = block.z - grip(block.kind, block.size).height
+        release = yield from self.place(block.x, block.y, support)
+        return (yield from self.confirm(block.x, block.y, support, release, measured=True))
 
     def _obstacle(self, x: float, y: float, expected: float, block: Block, yaw: float | None = None
                   ) -> Block | None:

@@ -126,7 +126,8 @@ def test_a_block_on_another_far_out_is_grasped_clear_of_the_one_below(make_stati
 def test_a_grasp_missed_across_the_fingers_is_taken_across_the_other_faces(make_station, run):
     """On an exact arm, a correction 14 mm wrong along the reach sends the tip beside a small block across the
     fingers (the least wrist turn closes them across the reach): the pads miss it. The next grasp closes them
-    along the reach, and the fingers take the same 14 mm up."""
+    along the reach, and the fingers take the same 14 mm up; set back down, the block shows the error, and the
+    last grasp, across the usual faces, is centred."""
     small = default_dims("cube", "small")
     station = make_station([SimObject(1, "cube", "green", "small", 150.0, 150.0, 0.0, math.pi / 4, small)],
                            imperfections=ArmImperfections.ideal())
@@ -143,5 +144,7 @@ def test_a_grasp_missed_across_the_fingers_is_taken_across_the_other_faces(make_
     status = run(station, "click_grab", scenario())
     assert status.startswith("placed"), (status, said, world.events)
     assert sum("missed the green small block" in m for m in said) == 1, said
-    assert [e.kind for e in world.events].count("grasp") == 1, world.events
+    assert [e.kind for e in world.events].count("grasp") == 2, world.events
     assert "collision" not in [e.kind for e in world.events], world.events
+    assert np.linalg.norm(planner.correction.error_at(150.0, 150.0, 20.0)) < 3.0, planner.correction.theta
+    assert _near(world.get(1), TARGET, 5.0), world.get(1)
