@@ -81,3 +81,15 @@ def test_a_block_that_slid_is_not_learned():
     slid = Sample(good.sent, good.landed + (30.0, 0.0), good.pad_place, good.seen, good.grasp, good.pad_pick)
     correction.learn(slid)
     assert np.array_equal(correction.theta, theta) and len(correction.samples) == 3
+
+
+def test_a_measured_landing_is_learned_however_far_the_model_misses_it():
+    """A block set straight back down after a grasp that centred it shows an error the earlier landings
+    cancelled out; the model misses it by more than a slide would, and learns it all the same."""
+    tip, correction = arm(1), Correction()
+    for x in (-150.0, 0.0, 150.0):
+        correction.learn(place(tip, correction, (x, 200.0), (x, 100.0, GRASP_Z)))
+    good = place(tip, correction, (50.0, 250.0), (-50.0, 150.0, GRASP_Z))
+    shown = Sample(good.sent, good.landed + (30.0, 0.0), good.pad_place, good.seen, good.grasp, good.pad_pick)
+    correction.learn(shown, measured=True)
+    assert len(correction.samples) == 4
