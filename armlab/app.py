@@ -50,6 +50,8 @@ def _add_station_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the simulated scene (default 0)")
     parser.add_argument("--data-dir", metavar="DIR", help="where calibration, frames and recordings go "
                                                           "(default: the per-user data folder)")
+    parser.add_argument("--board", metavar="NAME_OR_FILE", help="board layout: a name in resources/boards or a "
+                        "layout JSON file; remembered for the next start (default: the remembered one, else rob550)")
 
 
 def _run_install_launcher(args: argparse.Namespace) -> int:
@@ -121,7 +123,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
 
     frame = load_frame(args.frame_dir)
     board = load_board(args.board) if args.board else DEFAULT_BOARD
-    detector = TagDetector()
+    detector = TagDetector(board.tag_family)
     cal = calibrate(frame, board, method=args.method, detector=detector)
     if args.save:
         save_calibration(args.save, cal)
@@ -191,7 +193,8 @@ def build_parser() -> argparse.ArgumentParser:
     cal = sub.add_parser("calibrate", help="camera calibration from a saved frame folder (prints the record)")
     cal.add_argument("frame_dir", help="frame folder (color.png, depth.png, camera.json)")
     cal.add_argument("--method", choices=("pnp", "rigid"), default="pnp")
-    cal.add_argument("--board", help="board layout JSON (default: the lab's four tags)")
+    cal.add_argument("--board", metavar="NAME_OR_FILE",
+                     help="board layout: a name in resources/boards or a layout JSON file (default rob550, the lab's)")
     cal.add_argument("--save", help="also write the calibration record to this file")
     cal.add_argument("--report", metavar="DIR", help="write report.json, grid.png and error_map.png into DIR")
     cal.set_defaults(handler=_run_calibrate)
@@ -204,6 +207,10 @@ def build_parser() -> argparse.ArgumentParser:
     intr.set_defaults(handler=_run_calibrate_intrinsics)
     from armlab.vision.detect_command import add_detect_parser
     add_detect_parser(sub)
+    from armlab.vision.score_command import add_score_parser
+    add_score_parser(sub)
+    from armlab.vision.learn_command import add_learn_parser
+    add_learn_parser(sub)
     from armlab.tasks.event_command import add_event_parser
     add_event_parser(sub)
     return parser

@@ -1,8 +1,10 @@
-"""The board: AprilTag positions and the 50 mm grid (world frame, mm, rad), shared by vision and simulation.
+"""The board: AprilTag family and positions, the grid and the board's extent (world frame, mm, rad), shared by
+vision and simulation.
 
 A tag lies flat on its ``z``; ``yaw`` 0 means its top edge faces +y. Its ``size_mm`` is the detection square
-(the black-border edge). The grid's vertical lines lie at x multiples of 50 mm, its horizontal lines 25 mm off
-the origin (y = −175, −125, …, 475). The default layout is the lab's; ``load_board`` reads another from JSON.
+(the black-border edge). On the lab's board the grid's vertical lines lie at x multiples of 50 mm and its
+horizontal lines 25 mm off the origin (y = −175, −125, …, 475). Layouts are data: ``resources/boards/NAME.json``
+(``rob550``, the lab's, is the default); ``load_board`` takes such a name or the path of a layout file.
 """
 
 from __future__ import annotations
@@ -17,7 +19,11 @@ import numpy as np
 from armlab.errors import BadFileError
 
 BOARD_FORMAT = "armlab-board"
-BOARD_VERSION = 1
+BOARD_VERSION = 2
+BOARD_VERSIONS = (1, 2)
+"""Versions read: 1 had no name, tag family or extent."""
+BOARDS_DIR = Path(__file__).resolve().parents[1] / "resources" / "boards"
+DEFAULT_BOARD_NAME = "rob550"
 
 
 @dataclass(frozen=True)
@@ -54,15 +60,34 @@ class TagSpec:
 
 
 @dataclass(frozen=True)
+class Fixture:
+    """Hardware fixed to the board (a rail, a clamp): a rectangle x0…x1, y0…y1 (world mm) up to ``top_mm`` above
+    the board, where nothing is looked for."""
+
+    name: str
+    x: tuple[float, float]
+    y: tuple[float, float]
+    top_mm: float
+
+    def covers(self, x, y, z):
+        """True (elementwise) where world points (arrays, mm) lie in the fixture's box."""
+        return (x >= self.x[0]) & (x <= self.x[1]) & (y >= self.y[0]) & (y <= self.y[1]) & (z <= self.top_mm)
+
+
+@dataclass(frozen=True)
 class BoardLayout:
-    """Known tags and the grid whose corners validate a calibration."""
+    """Known tags (of one AprilTag family), the grid whose corners validate a calibration, and the board's extent
+    (the rectangle on which pieces count as on the board)."""
 
     tags: tuple[TagSpec, ...]
+    name: str = DEFAULT_BOARD_NAME
+    tag_family: str = "tagStandard41h12"
     grid_x: tuple[float, float] = (-450.0, 450.0)
     grid_y: tuple[float, float] = (-175.0, 475.0)
     grid_pitch: float = 50.0
     extent_x: tuple[float, float] = field(default=(-500.0, 500.0))
     extent_y: tuple[float, float] = field(default=(-175.0, 475.0))
+    fixtures: tuple[Fixture, ...] = ()
 
     def tag(self, tag_id: int) -> TagSpec | None:
         return next((t for t in self.tags if t.id == tag_id), None)
@@ -79,34 +104,83 @@ class BoardLayout:
         return np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)])
 
 
-DEFAULT_BOARD = BoardLayout(
-    tags=(
-        TagSpec(1, -250.0, -25.0),
-        TagSpec(2, 250.0, -25.0),
-        TagSpec(3, 250.0, 275.0),
-        TagSpec(4, -250.0, 275.0),
+def board_names() -> list[str]:
+    """The layouts shipped in ``resources/boards``."""
+    return sorted(p.stem for p in BOARDS_DIR.glob("*.json"))
+
+
+def board_path(name_or_path: str | Path) -> Path:
+    """The file of a shipped layout's name, or the path itself."""
+    text = str(name_or_path)
+    if text in board_names():
+        return BOARDS_DIR / f"{text}.json"
+    return Path(text)
+
+
+def _pair(doc: dict, key: str, default: tuple[float, float]) -> tuple[float, float]:
+    if key not in doc:
+        return default
+    low, high = (float(v) for v in doc[key])
+    if not (math.isfinite(low) and math.isfinite(high) and low < high):
+        raise ValueError(f"{key!r} must be [low, high] with low < high")
+    return low, high
+
+
+def board_from_dict(doc: dict, name: str = DEFAULT_BOARD_NAME) -> BoardLayout:
+    """A layout from its JSON document; raises ValueError, KeyError or TypeError when malformed."""
+    if not isinstance(doc, dict):
+        raise ValueError("a board layout is a JSON object")
+    if doc.get("format") != BOARD_FORMAT or doc.get("version") not in BOARD_VERSIONS:
+        raise ValueError(f'expected "format": "{BOARD_FORMAT}", "version": {BOARD_VERSION}')
+    tags = tuple(
+        TagSpec(int(t["id"]), float(t["x"]), float(t["y"]), float(t.get("z", 0.0)),
+                math.radians(float(t.get("yaw_deg", 0.0))), float(t.get("size_mm", 25.0)))
+        for t in doc["tags"]
     )
-)
+    if len(tags) < 3:
+        raise ValueError("at least 3 tags are needed")
+    if len({t.id for t in tags}) != len(tags):
+        raise ValueError("tag ids must differ")
+    if not all(math.isfinite(v) for t in tags for v in (t.x, t.y, t.z, t.yaw)) or any(t.size_mm <= 0 for t in tags):
+        raise ValueError("tag positions must be finite and sizes positive")
+    fixtures = tuple(Fixture(str(f.get("name", f"fixture {i}")), _pair(f, "x", (0.0, 0.0)), _pair(f, "y", (0.0, 0.0)),
+                             float(f["top_mm"])) for i, f in enumerate(doc.get("fixtures", [])))
+    pitch = float(doc.get("grid_pitch", 50.0))
+    if not math.isfinite(pitch) or pitch <= 0:
+        raise ValueError("'grid_pitch' must be positive")
+    grid_x, grid_y = _pair(doc, "grid_x", (-450.0, 450.0)), _pair(doc, "grid_y", (-175.0, 475.0))
+    return BoardLayout(
+        tags=tags, name=str(doc.get("name", name)), tag_family=str(doc.get("tag_family", "tagStandard41h12")),
+        grid_x=grid_x, grid_y=grid_y, grid_pitch=pitch,
+        extent_x=_pair(doc, "extent_x", (grid_x[0] - pitch, grid_x[1] + pitch)),
+        extent_y=_pair(doc, "extent_y", grid_y), fixtures=fixtures,
+    )
 
 
-def load_board(path: str | Path) -> BoardLayout:
-    """A board layout from JSON ({"format": "armlab-board", "version": 1, "tags": [{id, x, y, z, yaw_deg,
-    size_mm}], optional "grid_x", "grid_y", "grid_pitch"}); raises BadFileError naming the file."""
-    path = Path(path)
+def board_to_dict(board: BoardLayout) -> dict:
+    """The JSON document of a layout (what ``resources/boards/*.json`` hold)."""
+    return {
+        "format": BOARD_FORMAT, "version": BOARD_VERSION, "name": board.name, "tag_family": board.tag_family,
+        "tags": [{"id": t.id, "x": t.x, "y": t.y, "z": t.z, "yaw_deg": math.degrees(t.yaw), "size_mm": t.size_mm}
+                 for t in board.tags],
+        "grid_pitch": board.grid_pitch, "grid_x": list(board.grid_x), "grid_y": list(board.grid_y),
+        "extent_x": list(board.extent_x), "extent_y": list(board.extent_y),
+        "fixtures": [{"name": f.name, "x": list(f.x), "y": list(f.y), "top_mm": f.top_mm} for f in board.fixtures],
+    }
+
+
+def load_board(name_or_path: str | Path) -> BoardLayout:
+    """A board layout by shipped name (``rob550``) or from a JSON file; raises BadFileError naming the file."""
+    path = board_path(name_or_path)
     try:
-        doc = json.loads(path.read_text())
-        if doc.get("format") != BOARD_FORMAT or doc.get("version") != BOARD_VERSION:
-            raise ValueError(f'expected "format": "{BOARD_FORMAT}", "version": {BOARD_VERSION}')
-        tags = tuple(
-            TagSpec(int(t["id"]), float(t["x"]), float(t["y"]), float(t.get("z", 0.0)),
-                    math.radians(float(t.get("yaw_deg", 0.0))), float(t.get("size_mm", 25.0)))
-            for t in doc["tags"]
-        )
-        if len(tags) < 3:
-            raise ValueError("at least 3 tags are needed")
-        extra = {k: tuple(doc[k]) for k in ("grid_x", "grid_y") if k in doc}
-        if "grid_pitch" in doc:
-            extra["grid_pitch"] = float(doc["grid_pitch"])
-        return BoardLayout(tags=tags, **extra)
-    except (OSError, ValueError, KeyError, TypeError) as error:
-        raise BadFileError(f"board layout {path}: {error}; fix or remove the file") from error
+        return board_from_dict(json.loads(path.read_text()), name=path.stem)
+    except FileNotFoundError as error:
+        raise BadFileError(f"board layout {path} does not exist; give a layout file or one of {board_names()}") \
+            from error
+    except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError) as error:
+        raise BadFileError(f"board layout {path} is not a valid layout ({error}); fix the file or choose another "
+                           f"(shipped: {board_names()})") from error
+
+
+DEFAULT_BOARD = load_board(DEFAULT_BOARD_NAME)
+"""The lab's board, ``resources/boards/rob550.json``."""

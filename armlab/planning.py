@@ -276,7 +276,8 @@ class Planner:
             yield from self._lift()
             yield from self._withdraw()
             yield from move_to(station, LOOK, self.settings.travel_speed)
-        seen = yield from self._on_new_frame(detect_blocks, "block detection")
+        config = self.station.detection_config
+        seen = yield from self._on_new_frame(lambda frame, cal: detect_blocks(frame, cal, config), "block detection")
         self.scene = Detections(seen.blocks + tuple(self._still_hidden(seen)), seen.distractors)
         return self.scene
 

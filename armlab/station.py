@@ -14,16 +14,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from armlab.arm_control import ArmControl
+from armlab.board import DEFAULT_BOARD, BoardLayout, board_to_dict, load_board
 from armlab.clock import Clock, ScaledClock, WallClock
 from armlab.errors import ArmLabError
+from armlab.files import write_json_atomic
 from armlab.hardware.arm import RX200
 from armlab.hardware.camera import Camera
 from armlab.statemachine import StateMachine
+from armlab.vision.blocks import DetectionConfig
 from armlab.vision.calibration import Calibration, load_calibration, save_calibration
 
 log = logging.getLogger(__name__)
 
 CALIBRATION_FILE = "calibration.json"
+BOARD_FILE = "board.json"
+"""The station's board layout, in its data folder (chosen with ``armlab --board``; the lab's when absent)."""
 
 
 @dataclass
@@ -39,6 +44,7 @@ class Station:
     workcell: object | None = None
     calibration: Calibration | None = None
     calibration_note: str = ""
+    board: BoardLayout = DEFAULT_BOARD
     jobs: ThreadPoolExecutor = field(default_factory=lambda: ThreadPoolExecutor(2, thread_name_prefix="job"))
 
     @property
@@ -48,6 +54,11 @@ class Station:
     @property
     def calibration_path(self) -> Path:
         return self.data_dir / CALIBRATION_FILE
+
+    @property
+    def detection_config(self) -> DetectionConfig:
+        """Block detection settings for this station's board."""
+        return DetectionConfig(board=self.board)
 
     def run_job(self, function, *args) -> Future:
         """Run slow work (calibration, detection, file I/O) off the caller's thread."""
@@ -83,16 +94,34 @@ class Station:
             self.workcell.stop()
 
 
-def _assemble(clock, arm, camera, data_dir, workcell=None) -> Station:
+def choose_board(data_dir, name_or_path: str | None = None) -> tuple[BoardLayout, str]:
+    """The station's board and a note for its user: ``name_or_path`` (a shipped layout's name or a layout file),
+    remembered in the data folder for the next start; else the one remembered there; else the lab's. A bad
+    remembered file is reported and the lab's board used; a bad ``name_or_path`` raises BadFileError."""
+    path = Path(data_dir) / BOARD_FILE
+    if name_or_path:
+        board = load_board(name_or_path)
+        write_json_atomic(path, board_to_dict(board))
+        return board, f"board {board.name} chosen and remembered"
+    if not path.exists():
+        return DEFAULT_BOARD, f"board {DEFAULT_BOARD.name}"
+    try:
+        board = load_board(path)
+    except ArmLabError as error:
+        return DEFAULT_BOARD, f"{error}; using the {DEFAULT_BOARD.name} board"
+    return board, f"board {board.name} (remembered)"
+
+
+def _assemble(clock, arm, camera, data_dir, workcell=None, board: BoardLayout = DEFAULT_BOARD) -> Station:
     control = ArmControl(arm)
     station = Station(clock=clock, arm=arm, control=control, camera=camera,
-                      machine=StateMachine(control, clock), data_dir=Path(data_dir), workcell=workcell)
+                      machine=StateMachine(control, clock), data_dir=Path(data_dir), workcell=workcell, board=board)
     station.load_saved_calibration()
     return station
 
 
 def build_simulated_station(data_dir, scene=(), seed: int = 0, speed: float = 1.0, imperfections=None,
-                            camera_options: dict | None = None) -> Station:
+                            camera_options: dict | None = None, board: BoardLayout = DEFAULT_BOARD) -> Station:
     """A station on the built-in workcell holding ``scene`` (SimObjects); its clock runs ``speed`` × real time."""
     from armlab.hardware.sim.camera import SimCamera
     from armlab.hardware.sim.workcell import Workcell
@@ -106,10 +135,11 @@ def build_simulated_station(data_dir, scene=(), seed: int = 0, speed: float = 1.
         raise
     camera = SimCamera(workcell, seed=seed, **(camera_options or {}))
     camera.start()
-    return _assemble(clock, arm, camera, data_dir, workcell)
+    return _assemble(clock, arm, camera, data_dir, workcell, board)
 
 
-def build_hardware_station(data_dir, port: str, camera_source: str | None = None) -> Station:
+def build_hardware_station(data_dir, port: str, camera_source: str | None = None,
+                           board: BoardLayout = DEFAULT_BOARD) -> Station:
     """A station on a real RX200 at ``port`` and a RealSense (first found, by serial, or a .db3 recording)."""
     from armlab.hardware.realsense import RealSenseCamera, RealSensePlayback
 
@@ -124,4 +154,4 @@ def build_hardware_station(data_dir, port: str, camera_source: str | None = None
     except BaseException:
         camera.stop()
         raise
-    return _assemble(clock, arm, camera, data_dir)
+    return _assemble(clock, arm, camera, data_dir, board=board)

@@ -31,7 +31,6 @@ from PyQt6.QtWidgets import (
     QWidget,
 )
 
-from armlab.board import DEFAULT_BOARD
 from armlab.errors import ArmLabError
 from armlab.gui import readouts
 from armlab.gui.commands import DirectControl, Watch
@@ -101,7 +100,7 @@ class MainWindow(QMainWindow):
         self.setWindowTitle("ArmLab Station — SIMULATION" if station.simulated else "ArmLab Station")
         self.resize(1750, 1048)
 
-        self.detection = DetectionLoop(station.camera, lambda: station.calibration)
+        self.detection = DetectionLoop(station.camera, lambda: station.calibration, config=station.detection_config)
         self.worker = FrameWorker(station.camera, lambda: self.detection.latest, lambda: station.calibration)
         self.camera_thread = CameraThread(self.worker)
 
@@ -515,7 +514,7 @@ class MainWindow(QMainWindow):
         from armlab.vision.calibration_report import write_report
 
         folder = self.station.data_dir / "reports" / _stamp()
-        job = self.station.run_job(write_report, folder, frame, cal, DEFAULT_BOARD, {cal.method: cal})
+        job = self.station.run_job(write_report, folder, frame, cal, self.station.board, {cal.method: cal})
         self.watch.add("The calibration report", job, lambda doc: (
             f"Calibration report written to {folder}: grid RMS {doc['grid_validation']['rms_mm']:.2f} mm, "
             f"{doc['grid_validation']['rms_px']:.2f} px"))

@@ -69,12 +69,14 @@ def plan_start(sim: bool, port: str | None, camera: str | None, find_port=None, 
                                   "(run `armlab doctor` to check the hardware)")
 
 
-def build_station(plan: Plan, data_dir: Path, scene: str, seed: int):
-    """The Station the plan asks for."""
-    from armlab.station import build_hardware_station, build_simulated_station
+def build_station(plan: Plan, data_dir: Path, scene: str, seed: int, board: str | None = None):
+    """The Station the plan asks for, on the board ``board`` names (or the one the data folder remembers)."""
+    from armlab.station import build_hardware_station, build_simulated_station, choose_board
 
+    layout, note = choose_board(data_dir, board)
+    log.info("%s", note)
     if not plan.simulated:
-        return build_hardware_station(data_dir, plan.port, plan.camera)
+        return build_hardware_station(data_dir, plan.port, plan.camera, board=layout)
     from armlab.hardware.sim.scenes import make_scene
 
     name, level = parse_scene(scene)
@@ -82,7 +84,7 @@ def build_station(plan: Plan, data_dir: Path, scene: str, seed: int):
         objects = make_scene(name, level, seed)
     except ValueError as error:
         raise ArmLabError(f"--scene: {error}") from None
-    return build_simulated_station(data_dir, scene=objects, seed=seed)
+    return build_simulated_station(data_dir, scene=objects, seed=seed, board=layout)
 
 
 def default_data_dir() -> Path:
@@ -129,7 +131,7 @@ def run(args) -> int:
     plan = plan_start(args.sim, args.port, args.camera)
     log.info("%s; data in %s", plan.note, data_dir)
     try:
-        station = build_station(plan, data_dir, args.scene, args.seed)
+        station = build_station(plan, data_dir, args.scene, args.seed, getattr(args, "board", None))
     except ArmLabError as error:
         log.error("the station could not start: %s", error)
         QMessageBox.critical(None, APP_NAME, f"The station could not start:\n\n{error}")

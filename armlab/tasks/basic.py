@@ -48,7 +48,7 @@ def calibrate_camera(station, method: str = "pnp") -> Routine:
     if frame is None:
         return "Calibration failed: no camera frame yet — check the camera"
     station.machine.say("Calibrating: finding the AprilTags…")
-    job = station.run_job(lambda: calibrate(frame, method=method))
+    job = station.run_job(lambda: calibrate(frame, station.board, method=method))
     yield Until(job.done, 30.0, "calibration")
     error = job.exception()
     if error is not None:
@@ -57,6 +57,5 @@ def calibrate_camera(station, method: str = "pnp") -> Routine:
     station.adopt_calibration(cal)
     return (
         f"Calibrated ({cal.method}, tags {list(cal.tags_used)}): reprojection {cal.reprojection_error_px:.2f} px, "
-        f"tag world error {cal.world_error_mm:.2f} mm, grid {cal.grid_rms_px:.2f} px, "
-        f"depth × {cal.depth.scale:.4f} {cal.depth.offset_mm:+.1f} mm"
+        f"tag world error {cal.world_error_mm:.2f} mm, grid {cal.grid_rms_px:.2f} px; {cal.depth.describe()}"
     )

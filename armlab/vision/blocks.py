@@ -3,18 +3,22 @@
 Depth gives the geometry, colour the class:
 
 1. region of interest: the board minus the arm's silhouette at the frame's joint angles (``workspace``);
-2. world height of every pixel from the cached per-calibration maps (``heightmap``); pixels more than
-   ``min_height_mm`` above the board form patches (found at half resolution, then worked on at full
-   resolution in a window around each);
-3. in each patch, flat top faces are segmented by height (``top_faces``), split where one flat face holds two
-   colours or is a row of equal squares (touching blocks), and measured in mm;
-4. a face is a block when it is a square of a block's size standing at a height a stack of blocks can reach;
-   anything else standing on the board is a distractor (cylinder, triangle, arch, semicircle or other);
-5. colour from the face's interior pixels and the colour table (``colors``); the stack level from the top
-   face's height and the block's size.
+2. world position of every pixel from the cached per-calibration maps (``heightmap``); pixels standing more
+   than ``min_height_mm`` above the board form patches (found at half resolution, then worked on at full
+   resolution in a window around each).
+   Standing means over the board's rectangle where the point is (not a wall or chair beyond it), clear of the
+   board's fixtures (its rails) and, in a frame without joint angles, not joined to the arm's base;
+3. the frame's colour is white-balanced by its bare board (``color_balance``);
+4. in each patch, flat top faces are segmented by height, split where one flat face holds two colours or is a
+   row of equal squares (touching blocks), measured in mm and outlined in colour (``face_candidates``);
+5. a face is a block when it is a square of a block's size, of one of the six colours, standing at a height a
+   stack of blocks can reach; anything else standing on the board is a distractor (cylinder, triangle, arch,
+   semicircle or other);
+6. the stack level from the top face's height and the block's size (``stack_levels``), and the colours of the
+   blocks under it from the sides of the stack the camera sees (``stack_sides``).
 
-Only the top of a stack is visible from above: each column is reported as its top block with ``stack_level``
-= the number of blocks under it. Faces under a higher face (the rim of a large block carrying a small one) are
+Each column is reported as its top block with ``stack_level`` = the number of blocks under it, and those blocks
+in ``Block.below`` (bottom first). Faces under a higher face (the rim of a large block carrying a small one) are
 not reported, nor faces cut by the arm's silhouette unless they still measure as a whole block. The result
 depends only on the frame: a still scene gives the same detections frame after frame (``block_tracker``
 smooths a live stream).
@@ -23,7 +27,7 @@ smooths a live stream).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -31,42 +35,26 @@ import numpy as np
 from armlab.board import DEFAULT_BOARD, BoardLayout
 from armlab.errors import CalibrationError, HardwareError
 from armlab.vision.calibration import Calibration
-from armlab.vision.colors import ColorTable, default_colors
+from armlab.vision.color_balance import NO_BALANCE, bare_board_pixels, board_balance
+from armlab.vision.colors import OTHER, UNKNOWN, ColorTable, default_colors
+from armlab.vision.face_candidates import RING_PX, SQUARE_3, Candidate, Crop, patch_candidates, registration_scale
 from armlab.vision.heightmap import WorldMaps, world_maps
-from armlab.vision.top_faces import Face, flat_pixels, grow_face, measure_face, smoothed_height
-from armlab.vision.workspace import region_of_interest
+from armlab.vision.stack_levels import stack_fit
+from armlab.vision.stack_sides import below_colors
+from armlab.vision.top_faces import Face
+from armlab.vision.workspace import base_zone, region_of_interest, without_arm
 
 KINDS = ("cylinder", "triangle", "arch", "semicircle", "other")
 """Distractor kinds."""
-MIN_PATCH_PX = 16
-"""Smallest bounding box (half-resolution px²) of a patch standing above the board that is looked at."""
-MIN_CORE_PX = 12
-"""Smallest flat core (px) that seeds a face."""
-RING_PX = 16
-"""How far around a face (px) its surroundings are examined: far enough to see a rim two blocks down."""
-SQUARE_3, SQUARE_5 = np.ones((3, 3), np.uint8), np.ones((5, 5), np.uint8)
-RING_KERNEL = np.ones((2 * RING_PX + 1, 2 * RING_PX + 1), np.uint8)
-ROUNDED_DROP_MM = 2.0
-"""A face whose flat interior falls away by more than this (mm, outer thirds against the middle third) is a
-semicircle's rounded crown (measured 3–6.5 mm; a flat top < 1 mm)."""
-MAX_STACK = 16
-"""Most blocks a stack is looked for with."""
-CROWN_SAMPLES = 200
-"""Pixels of a face's interior sampled to measure how rounded it is."""
-ROUND_BODY_DROP_MM = 9.0
-"""Points up to this far below a rounded crown, just outside it, are its body's upper half (a semicircle is 22 mm
-high); a support under it lies lower."""
+MIN_PATCH_PX = 36
+"""Smallest bounding box (half-resolution px², about a quarter of a small block's face at 1 m) of a patch
+standing above the board that is looked at."""
+MAX_SUPPORT_STEP_MM = 80.0
+"""Most a face can stand above one it rests on (two large blocks: a rim two blocks down); anything higher over
+a face hovers (a hand, the arm) and does not hide it."""
 ARCH_ENDS_MM = 22.0
 """How far beyond a semicircle's crown (~30 mm wide) the top of an arch under it reaches (64 mm wide: 17 mm,
 ± placing)."""
-BODY_PERCENTILES = (2.0, 98.0)
-"""Percentiles of a rounded body's points taken as its extents (robust to stray depth)."""
-RIM_MIN_PX = 40
-"""Pixels whole small blocks' heights below a small top face, just outside it, that show a large block's rim."""
-RIM_OUTSIDE_MM = (1.5, 10.0)
-"""How far outside a small top face a large block's rim lies ((38 − 25) / 2 mm, ± stacking offsets)."""
-RIM_PREFERENCE_MM = 2.0
-"""How much worse (mm) a stack with a rim may fit a top face's height and still be preferred to one without."""
 
 
 @dataclass(frozen=True)
@@ -92,7 +80,7 @@ class DetectionConfig:
     stack_tolerance_mm: float = 9.0
     max_aspect: float = 1.3
     min_fill: float = 0.7
-    min_corner_ratio: float = 1.15
+    min_corner_ratio: float = 1.1
 
 
 @dataclass(frozen=True)
@@ -102,7 +90,8 @@ class Block:
 
     The detector reports cubes only; ``kind`` names another piece the planner is asked to move (an arch or a
     semicircle, made from its ``Distractor``), whose ``yaw_deg`` is then the finger axis that holds it by its
-    ends (modulo 180°)."""
+    ends (modulo 180°). ``below``: the blocks under a stack's top, bottom first (their colour ``unknown`` where
+    the camera sees none of their sides), placed square under it."""
 
     color: str
     size: str
@@ -114,6 +103,7 @@ class Block:
     confidence: float
     edge_mm: float
     kind: str = "cube"
+    below: tuple[Block, ...] = ()
 
     def corners(self) -> np.ndarray:
         """World corners (4×3, mm) of the measured top face."""
@@ -124,8 +114,11 @@ class Block:
         return np.column_stack([xy, np.full(4, self.z)])
 
     def to_dict(self) -> dict:
-        return {"color": self.color, "size": self.size, "x": round(self.x, 1), "y": round(self.y, 1),
-                "z": round(self.z, 1), "yaw_deg": round(self.yaw_deg, 1), "stack_level": self.stack_level}
+        doc = {"color": self.color, "size": self.size, "x": round(self.x, 1), "y": round(self.y, 1),
+               "z": round(self.z, 1), "yaw_deg": round(self.yaw_deg, 1), "stack_level": self.stack_level}
+        if self.below:
+            doc["below"] = [{k: v for k, v in b.to_dict().items() if k != "yaw_deg"} for b in self.below]
+        return doc
 
 
 @dataclass(frozen=True)
@@ -182,11 +175,16 @@ def detect_blocks(frame, calibration: Calibration | None, config: DetectionConfi
     roi = region_of_interest(calibration, config.board, frame.joints, frame.gripper_mm, config.arm_margin_mm,
                              raw, float(to_mm))
     coarse_raw = raw[::2, ::2]
-    coarse = maps.coarse_height(coarse_raw.astype(np.float32) * to_mm)
-    standing = cv2.bitwise_and(cv2.compare(coarse, config.min_height_mm, cv2.CMP_GT), roi[::2, ::2])
-    standing = cv2.bitwise_and(standing, cv2.compare(coarse_raw, 0, cv2.CMP_GT))
+    points = maps.coarse_points(coarse_raw.astype(np.float32) * to_mm)
+    standing = _standing(points, coarse_raw, roi[::2, ::2], config.board, config.min_height_mm)
+    if frame.joints is None:
+        standing = without_arm(standing, base_zone(calibration)[::2, ::2])
+    balance = NO_BALANCE
+    if config.colors.balance == "board":
+        board = config.board
+        balance = board_balance(bare_board_pixels(frame.color, points, coarse_raw, board.extent_x, board.extent_y))
     contours, _ = cv2.findContours(standing, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-    faces = []
+    candidates = []
     for contour in contours:
         x, y, w, h = cv2.boundingRect(contour)
         if w * h < MIN_PATCH_PX:
@@ -199,292 +197,131 @@ def detect_blocks(frame, calibration: Calibration | None, config: DetectionConfi
         cv2.drawContours(patch, [contour], -1, 1, cv2.FILLED, offset=(-half[1].start, -half[0].start))
         patch = cv2.dilate(cv2.resize(patch, None, fx=2, fy=2, interpolation=cv2.INTER_NEAREST), SQUARE_3)
         patch = patch[: depth.shape[0], : depth.shape[1]] > 0
-        crop = _Crop(window, depth, maps.height(depth, window), roi[window] > 0, patch)
-        faces += _patch_faces(crop, config, maps, frame.color)
-    return _classify(faces, config)
+        bgr = balance.apply(frame.color[window])
+        hsv, labels, hues = config.colors.hsv_labels(bgr)
+        value = hsv[..., 2]
+        gradient = cv2.magnitude(cv2.Sobel(value, cv2.CV_32F, 1, 0), cv2.Sobel(value, cv2.CV_32F, 0, 1))
+        crop = Crop(window, depth, maps.height(depth, window), roi[window] > 0, patch, hsv, labels, hues, gradient)
+        candidates += patch_candidates(crop, config, maps, bgr, calibration.K[:2, 2])
+    return _classify(candidates, config, calibration, maps)
 
 
-@dataclass(frozen=True, eq=False)
-class _Crop:
-    """One patch's window of the image (full-resolution slices), its depth and world height (mm), the region
-    of interest and the patch's own pixels there (bool)."""
-
-    window: tuple[slice, slice]
-    depth: np.ndarray
-    height: np.ndarray
-    inside: np.ndarray
-    patch: np.ndarray
-
-    @property
-    def origin(self) -> tuple[int, int]:
-        return self.window[0].start, self.window[1].start
+def _standing(points, raw: np.ndarray, roi: np.ndarray, board: BoardLayout, min_height_mm: float) -> np.ndarray:
+    """uint8 mask (255) of the pixels of a half-resolution point map (x, y, z planes, mm) that stand on the
+    board: higher than ``min_height_mm``, inside the region of interest, over the
+    board's rectangle where they are (a wall or a chair beyond it is not on the board) and not on its
+    fixtures."""
+    x, y, z = points
+    (x0, x1), (y0, y1) = board.extent_x, board.extent_y
+    inside = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1) & (z > min_height_mm)
+    for fixture in board.fixtures:
+        inside &= ~fixture.covers(x, y, z)
+    return np.where(inside & (raw > 0) & (roi > 0), 255, 0).astype(np.uint8)
 
 
-@dataclass(frozen=True, eq=False)
-class _Candidate:
-    """A measured face, its colour, whether it is rounded (a semicircle's crown; then its body's centre), the
-    rim of a larger block one small block lower around it, and whether the region of interest cuts it."""
-
-    face: Face
-    color: str
-    color_confidence: float
-    rounded: bool
-    rim_drops: tuple[float, ...]
-    clipped: bool
-    body_centre: np.ndarray | None = None
-
-
-def _patch_faces(crop: _Crop, config: DetectionConfig, maps: WorldMaps, color) -> list[_Candidate]:
-    """The measured faces of one patch."""
-    z = crop.height
-    valid = (crop.depth > 0) & (z > config.min_height_mm) & crop.inside
-    holes = (crop.depth == 0) & crop.inside
-    smooth = smoothed_height(z, valid & crop.patch)
-    flat = flat_pixels(smooth, config.flat_range_mm)
-    n, labels = cv2.connectedComponents(flat, connectivity=4)
-    bgr = color[crop.window]
-    counts = np.bincount(labels.ravel(), minlength=n)
-    heights = np.bincount(labels.ravel(), weights=smooth.ravel(), minlength=n) / np.maximum(counts, 1)
-    cores = [labels == i for i in sorted(range(1, n), key=lambda i: -heights[i]) if counts[i] >= MIN_CORE_PX]
-    color_labels = np.full(z.shape, -1, np.int8)
-    taken = np.zeros(z.shape, bool)
-    faces = []
-    for core_mask in cores:
-        core_labels = config.colors.labels(config.colors.convert(bgr[core_mask]))
-        color_labels[core_mask] = core_labels
-        parts = _split_by_color(core_mask, color_labels, np.bincount(core_labels + 1, minlength=2)[1:])
-        claimed = np.logical_or.reduce(parts)
-        for part in parts:
-            z_face = float(smooth[part].sum() / max(np.count_nonzero(part), 1))
-            grown = grow_face(part.view(np.uint8), smooth, valid, holes, z_face, config.band_mm) > 0
-            mask = grown & ~taken & (part | ~claimed)
-            face = measure_face(mask.view(np.uint8), part.view(np.uint8), crop.origin, z_face, maps)
-            if face is None or face.area < config.min_face_mm2:
-                continue
-            taken |= mask
-            faces += [_candidate(f, crop, valid, maps, bgr, color_labels, config)
-                      for f in _split_row(face, config, maps)]
-    return faces
-
-
-def _split_by_color(core: np.ndarray, color_labels: np.ndarray, counts: np.ndarray) -> list[np.ndarray]:
-    """The core, or its parts of different colours when two colours each hold a quarter of it (touching
-    blocks of equal height); ``counts`` holds the core's pixels per colour class."""
-    several = np.flatnonzero(counts >= 0.25 * counts.sum())
-    if len(several) < 2:
-        return [core]
-    return [cv2.morphologyEx((core & (color_labels == index)).view(np.uint8), cv2.MORPH_OPEN, SQUARE_3) > 0
-            for index in several]
-
-
-def _split_row(face: Face, config: DetectionConfig, maps: WorldMaps) -> list[Face]:
-    """A face that is a row of n equal block-sized squares (touching blocks of one colour), split into n
-    measured anew."""
-    width, length = face.width, face.length
-    n = round(length / width) if width > 0 else 1
-    block_edge = min((config.large_mm, config.small_mm), key=lambda e: abs(e - width))
-    if n < 2 or abs(width - block_edge) > config.size_tolerance_mm or abs(length / n - width) > 0.08 * width:
-        return [face]
-    axis, step = face.long_axis, length / n
-    r0, c0 = face.origin
-
-    def along(mask):
-        rows, cols = np.nonzero(mask)
-        return rows, cols, (maps.on_plane(rows + r0, cols + c0, face.z) - face.centre) @ axis / step + n / 2.0
-
-    rows, cols, slot = along(face.mask)
-    core_rows, core_cols, core_slot = along(face.core)
-    parts = []
-    for k in range(n):
-        mask, core = np.zeros(face.mask.shape, np.uint8), np.zeros(face.core.shape, np.uint8)
-        inside, core_inside = (slot >= k) & (slot < k + 1), np.abs(core_slot - k - 0.5) < 0.5 - 3.0 / step
-        mask[rows[inside], cols[inside]] = 1
-        core[core_rows[core_inside], core_cols[core_inside]] = 1
-        part = measure_face(mask, core, face.origin, face.z, maps)
-        if part is not None:
-            parts.append(part)
-    return parts
-
-
-def _candidate(face: Face, crop: _Crop, valid, maps: WorldMaps, bgr, color_labels, config) -> _Candidate:
-    """Colour the face from its interior, measure how rounded it is, and look at the pixels up to ``RING_PX``
-    around it: for the body of a rounded top (a semicircle's), for a rim when it is a small block on others."""
-    inner = face.core if np.count_nonzero(face.core) >= 10 else face.mask
-    name, confidence = config.colors.classify(bgr[inner], color_labels[inner])
-    rounded = not _cube_like(face, config) and _crown_drop(face, crop, maps) > ROUNDED_DROP_MM
-    mask = face.mask.view(np.uint8)
-    rows, cols = np.flatnonzero(face.mask.any(axis=1)), np.flatnonzero(face.mask.any(axis=0))
-    box = crop.inside[max(rows[0] - 2, 0) : rows[-1] + 3, max(cols[0] - 2, 0) : cols[-1] + 3]
-    clipped = not box.all() and bool(np.any((cv2.dilate(mask, SQUARE_5) > 0) & ~crop.inside))
-    small_on_top = face.z > config.small_mm + config.stack_tolerance_mm and face.length < (
-        config.large_mm + config.small_mm) / 2.0
-    if not (rounded or small_on_top):
-        return _Candidate(face, name, confidence, False, (), clipped)
-    ring = (cv2.dilate(mask, RING_KERNEL) > 0) & (mask == 0) & valid
-    fr, fc = np.nonzero(ring)
-    r0, c0 = crop.origin
-    points = maps.points(crop.depth[fr, fc], fr + r0, fc + c0)
-    local = face.local(points[:, :2])
-    outside = np.max(np.abs(local) - face.extent / 2.0, axis=1)
-    drop = face.z - points[:, 2]
-    rim = _rim_drops(outside, drop, config) if small_on_top else ()
-    body = None
-    if rounded:
-        body = _body_centre(face, local[(outside < 12.0) & (drop < ROUND_BODY_DROP_MM) & (drop > -config.band_mm)])
-    return _Candidate(face, name, confidence, rounded, rim, clipped, body)
-
-
-def _cube_like(face: Face, config: DetectionConfig) -> bool:
-    """True when the face is a block's square at a height a stack of up to ``MAX_STACK`` blocks reaches (only
-    large blocks under a large one). A semicircle's crown never is: it stands 22 mm above the board or an arch's
-    top, 16 mm off every large block's level."""
-    edge = (face.width + face.length) / 2.0
-    size = "large" if abs(edge - config.large_mm) < abs(edge - config.small_mm) else "small"
-    nominal = config.large_mm if size == "large" else config.small_mm
-    if face.length >= config.max_aspect * face.width or abs(edge - nominal) > config.size_tolerance_mm:
-        return False
-    below = face.z - nominal
-    smalls = range(1 if size == "large" else MAX_STACK)
-    return any(abs(below - k * config.large_mm - m * config.small_mm) <= config.stack_tolerance_mm
-               for k in range(MAX_STACK) for m in smalls)
-
-
-def _crown_drop(face: Face, crop: _Crop, maps: WorldMaps) -> float:
-    """How much lower (mm, mean) the outer thirds of the face's flat interior lie than its middle third,
-    across whichever of its axes they drop most: a few mm on a semicircle's rounded crown, ~0 on a flat top."""
-    rows, cols = np.nonzero(face.core & (crop.depth > 0))
-    if len(rows) < 30:
-        return 0.0
-    step = max(1, len(rows) // CROWN_SAMPLES)
-    rows, cols = rows[::step], cols[::step]
-    r0, c0 = crop.origin
-    points = maps.points(crop.depth[rows, cols], rows + r0, cols + c0)
-    local = face.local(points[:, :2])
-    drops = [0.0]
-    for axis in (0, 1):
-        u = np.abs(local[:, axis]) / max(face.extent[axis] / 2.0, 1e-6)
-        middle, outer = points[u < 1.0 / 3.0, 2], points[u > 2.0 / 3.0, 2]
-        if len(middle) >= 10 and len(outer) >= 10:
-            drops.append(float(middle.mean() - outer.mean()))
-    return max(drops)
-
-
-def _body_centre(face: Face, around: np.ndarray) -> np.ndarray:
-    """World centre (2,, mm) of a rounded top's body: the middle of the extents, along the face's axes, of the
-    face and the points ``around`` it (face-local mm) of its upper half. The flat crown alone is
-    off centre by a few mm where one slope is seen more steeply than the other."""
-    low, high = np.percentile(np.vstack([around, face.local(face.outline)]), BODY_PERCENTILES, axis=0)
-    return face.centre + face.axes @ ((low + high) / 2.0)
-
-
-def _rim_drops(outside: np.ndarray, drop: np.ndarray, config: DetectionConfig) -> tuple[float, ...]:
-    """How far below a small top face rims of larger blocks show around it (mm, nearest first; a small block
-    set off centre on another also shows the one under it).
-
-    Between them lie only small blocks, so rims are searched at whole multiples of a small block's height.
-    """
-    beside = (outside > RIM_OUTSIDE_MM[0]) & (outside < RIM_OUTSIDE_MM[1])
-    k = np.rint(drop[beside] / config.small_mm)
-    k = k[(k >= 1) & (np.abs(drop[beside] - k * config.small_mm) < 5.0)].astype(np.int64)
-    return tuple(float(n * config.small_mm) for n in np.flatnonzero(np.bincount(k, minlength=2) >= RIM_MIN_PX))
-
-
-def _stack_level(c: _Candidate, size: str, supports: list[_Candidate], config: DetectionConfig
-                 ) -> tuple[int, float] | None:
-    """Blocks under a top face and the height mismatch (mm); None when no stack reaches the face's height.
-
-    Larger blocks lie under smaller ones: under a large block only large ones; under a small one small ones
-    down to the large block whose rim shows around it (seen beside the face, or measured as a supporting
-    face), large ones below that. Height alone cannot tell 38 + 38 + 25 mm from 4 × 25 mm (1 mm apart), so a
-    rim that fits the height within ``RIM_PREFERENCE_MM`` of the best wins.
-    """
-    z = c.face.z
-    if size == "large":
-        options = [(round((z - config.large_mm) / config.large_mm), 0, None)]
-    else:
-        drops = set(c.rim_drops)
-        for s in supports:
-            k = round((z - s.face.z) / config.small_mm)
-            if k >= 1 and abs(z - s.face.z - k * config.small_mm) < 5.0:
-                drops.add(k * config.small_mm)
-        options = [(0, round((z - config.small_mm) / config.small_mm), None)]
-        options += [(round((z - d) / config.large_mm), round(d / config.small_mm) - 1, d) for d in sorted(drops)]
-    top = config.large_mm if size == "large" else config.small_mm
-    scored = []
-    for n_large, n_small, rim in options:
-        if n_large < 0 or n_small < 0:
-            continue
-        error = abs(z - top - n_small * config.small_mm - n_large * config.large_mm)
-        scored.append((error - (RIM_PREFERENCE_MM if rim is not None else 0.0), error, n_large + n_small))
-    if not scored:
-        return None
-    _, error, level = min(scored)
-    return None if error > config.stack_tolerance_mm else (level, error)
-
-
-def _kind(c: _Candidate, config: DetectionConfig) -> str:
-    """``cube`` or a distractor kind from the face's shape and surroundings."""
-    face = c.face
+def _kind(c: Candidate, config: DetectionConfig) -> str:
+    """``cube`` or a distractor kind from the face's extents, its outline's corners and fill (in colour where it
+    shows) and its surroundings."""
+    face, shape = c.face, c.shape
     aspect = face.length / max(face.width, 1e-6)
     if c.rounded:
         return "semicircle"
-    if face.fill < config.min_fill:
+    if shape.fill < config.min_fill:
         return "triangle"
     if aspect >= config.max_aspect:
         return "arch" if face.length < 2.2 * config.large_mm else "other"
-    if face.corners < config.min_corner_ratio:
+    if shape.corners < config.min_corner_ratio:
         return "cylinder" if face.width < config.large_mm + config.size_tolerance_mm else "other"
-    edge = (face.width + face.length) / 2.0
-    if min(abs(edge - config.large_mm), abs(edge - config.small_mm)) > config.size_tolerance_mm:
+    if min(abs(c.edge - config.large_mm), abs(c.edge - config.small_mm)) > config.size_tolerance_mm:
         return "other"
     return "cube"
 
 
-def _classify(candidates: list[_Candidate], config: DetectionConfig) -> Detections:
-    """Blocks and distractors from the measured faces (faces under higher ones and clipped faces dropped)."""
+def _size(c: Candidate, config: DetectionConfig) -> str:
+    return "large" if abs(c.edge - config.large_mm) < abs(c.edge - config.small_mm) else "small"
+
+
+def _centre(c: Candidate, maps: WorldMaps, registration: float) -> tuple[float, float]:
+    """A face's centre (world x, y mm), moved to where the colour puts it under the frame's registration."""
+    centre = c.face.centre if c.registration is None else c.registration.centre(c.face, maps, registration)
+    return float(centre[0]), float(centre[1])
+
+
+def _block(c: Candidate, config: DetectionConfig, supports: list[Candidate], calibration: Calibration,
+           centre: tuple[float, float]) -> Block | None:
+    """The block a cube-shaped face of one of the six colours is, with the blocks under it; None when no stack
+    of blocks reaches its height."""
+    size = _size(c, config)
+    fit = stack_fit(c, size, supports, config)
+    if fit is None or c.color == OTHER:
+        return None
+    edges = {"large": config.large_mm, "small": config.small_mm}
+    nominal = edges[size]
+    shape = max(0.0, 1.0 - abs(c.edge - nominal) / (2 * config.size_tolerance_mm))
+    shape *= max(0.0, 1.0 - fit.error_mm / (2 * config.stack_tolerance_mm))
+    face = c.face
+    x, y = centre
+    top = Block(c.color, size, x, y, face.z, math.degrees(face.yaw), fit.level, round(c.color_confidence * shape, 3),
+                nominal)
+    if not fit.below:
+        return top
+    colors = below_colors(top, fit.level, calibration, c.crop, config.colors)
+    heights = np.cumsum([edges[s] for s in fit.below]) * face.z / (sum(edges[s] for s in fit.below) + nominal)
+    below = tuple(Block(name, s, x, y, float(z), top.yaw_deg, k, 0.0 if name == UNKNOWN else top.confidence,
+                        edges[s]) for k, (s, name, z) in enumerate(zip(fit.below, colors, heights, strict=True)))
+    return replace(top, below=below)
+
+
+def _distractor(c: Candidate, kind: str, centre: tuple[float, float]) -> Distractor:
+    face = c.face
+    x, y = centre
+    outline = tuple((float(p[0]), float(p[1])) for p in face.outline[:: max(1, len(face.outline) // 32)])
+    if kind == "semicircle" and c.body_centre is not None:
+        x, y = (float(v) for v in c.body_centre)
+    along = c.ridge if kind == "semicircle" and c.ridge is not None else face.long_axis
+    yaw = math.degrees(math.atan2(along[1], along[0]))
+    yaw = yaw - 180.0 if yaw > 90.0 else yaw + 180.0 if yaw <= -90.0 else yaw
+    return Distractor(kind, x, y, face.z, round(c.color_confidence, 3), c.color, outline, yaw)
+
+
+def _classify(candidates: list[Candidate], config: DetectionConfig, calibration: Calibration, maps: WorldMaps
+              ) -> Detections:
+    """Blocks and distractors from the measured faces (faces under higher ones and clipped faces dropped), placed
+    where the colour puts them."""
     blocks, distractors = [], []
+    registration = registration_scale([c.registration for c in candidates if c.registration is not None])
     supports = {id(c): [s for s in candidates if _supports(s.face, c.face, config, c.rounded)] for c in candidates}
     for c in candidates:
-        face = c.face
         if any(c in supports[id(o)] for o in candidates):
             continue
         kind = _kind(c, config)
         if c.clipped and kind != "cube":
             continue
-        edge = (face.width + face.length) / 2.0
-        size = "large" if abs(edge - config.large_mm) < abs(edge - config.small_mm) else "small"
-        nominal = config.large_mm if size == "large" else config.small_mm
-        stack = _stack_level(c, size, supports[id(c)], config) if kind == "cube" else None
-        x, y = (float(v) for v in face.centre)
-        if kind == "cube" and stack is not None:
-            level, error = stack
-            shape = max(0.0, 1.0 - abs(edge - nominal) / (2 * config.size_tolerance_mm))
-            shape *= max(0.0, 1.0 - error / (2 * config.stack_tolerance_mm))
-            blocks.append(Block(c.color, size, x, y, face.z, math.degrees(face.yaw), level,
-                                round(c.color_confidence * shape, 3), edge))
+        centre = _centre(c, maps, registration)
+        block = _block(c, config, supports[id(c)], calibration, centre) if kind == "cube" else None
+        if block is not None:
+            blocks.append(block)
         else:
-            kind = "other" if kind == "cube" else kind
-            outline = tuple((float(p[0]), float(p[1])) for p in face.outline[:: max(1, len(face.outline) // 32)])
-            if kind == "semicircle" and c.body_centre is not None:
-                x, y = (float(v) for v in c.body_centre)
-            along = face.long_axis
-            yaw = math.degrees(math.atan2(along[1], along[0]))
-            yaw = yaw - 180.0 if yaw > 90.0 else yaw + 180.0 if yaw <= -90.0 else yaw
-            distractors.append(Distractor(kind, x, y, face.z, round(c.color_confidence, 3), c.color, outline, yaw))
+            distractors.append(_distractor(c, "other" if kind == "cube" else kind, centre))
     blocks.sort(key=lambda b: (b.x, b.y))
     distractors.sort(key=lambda d: (d.x, d.y))
     return Detections(tuple(blocks), tuple(distractors))
 
 
 def _supports(lower: Face, upper: Face, config: DetectionConfig, rounded: bool = False) -> bool:
-    """True when ``upper`` stands on ``lower``: it is higher, and its centre lies within ``lower``'s rectangle
-    grown by 5 mm or ``lower`` lies wholly within a rim's width around it (the visible rim of a block under a
-    smaller one; for a ``rounded`` upper face, a semicircle's, the ends of the arch under it)."""
+    """True when ``upper`` stands on ``lower``: it is higher (by no more than ``MAX_SUPPORT_STEP_MM``), and its
+    centre lies within ``lower``'s rectangle grown by 5 mm or ``lower`` lies wholly within a rim's width around it
+    (the visible rim of a block under a smaller one; for a ``rounded`` upper face, a semicircle's, the ends of the
+    arch under it)."""
     dx, dy = float(upper.centre[0] - lower.centre[0]), float(upper.centre[1] - lower.centre[1])
-    if upper.z <= lower.z + 5.0 or math.hypot(dx, dy) > lower.length + upper.length:
+    if not lower.z + 5.0 < upper.z <= lower.z + MAX_SUPPORT_STEP_MM:
+        return False
+    if math.hypot(dx, dy) > lower.length + upper.length:
         return False
     if np.all(np.abs(lower.local(upper.centre)) <= lower.extent / 2.0 + 5.0):
         return True
+    if upper.width > lower.length:
+        return False
     around = upper.local(lower.outline)
     rim = ARCH_ENDS_MM if rounded else (config.large_mm - config.small_mm) / 2.0 + 4.0
     return bool(np.all(np.abs(around) <= upper.extent / 2.0 + rim))

@@ -1,8 +1,9 @@
 """The camera calibration record: intrinsics, extrinsic, depth correction and bird's-eye view, with the
 pixel ↔ world maps they define, computed from one RGB-D frame of the board and kept as JSON (mm, rad).
 
-(u, v, d) → (x, y, z): undistort (u, v) to the normalised ray (xₙ, yₙ); correct the depth,
-d' = scale·d + offset; the camera-frame point is P_c = d'·(xₙ, yₙ, 1); the world point is
+(u, v, d) → (x, y, z): undistort (u, v) to the normalised ray (xₙ, yₙ); correct the depth for the depth stream's
+misalignment, d' = d·(1 + tilt·(xₙ, yₙ) + curvature) + offset (``depth_correction``); the camera-frame point is
+P_c = d'·(xₙ, yₙ, 1); the world point is
 P_w = T_world_camera · P_c = E⁻¹ · P_c. World → pixel is the reverse: P_c = E·P_w, then project with K and the
 lens distortion. A bird's-eye pixel goes back through H⁻¹ to the undistorted image, then through the lens
 distortion to the raw pixel where the depth is read.
@@ -30,9 +31,17 @@ from armlab.vision.grid import GridCorners, find_grid_corners, visible_grid_poin
 from armlab.vision.homography import BirdsEyeView, birdseye_view
 
 CALIBRATION_FORMAT = "armlab-calibration"
-CALIBRATION_VERSION = 1
+CALIBRATION_VERSION = 2
+CALIBRATION_VERSIONS = (1, 2)
+"""Versions read: 1 corrected depth by a scale and an offset only."""
 METHODS = ("pnp", "rigid")
 MIN_GRID_CORNERS = 20
+MAX_TAG_REPROJECTION_PX = 3.0
+"""Largest RMS reprojection error of the tag points PnP accepts: beyond it the tags do not fit the layout."""
+MAX_RIGID_ERROR_MM = 15.0
+"""Largest RMS world-point error of the rigid fit accepted."""
+GRID_BOARD_TOLERANCE_MM = 15.0
+"""How far from the board (corrected depth, mm) a grid corner's depth may read and still show the bare board."""
 
 
 @dataclass(frozen=True)
@@ -54,6 +63,7 @@ class Calibration:
     grid_rms_px: float = float("nan")
     grid_corners: int = 0
     created: str = ""
+    board: str = DEFAULT_BOARD.name
 
     @property
     def T_world_camera(self) -> np.ndarray:
@@ -62,8 +72,8 @@ class Calibration:
     def pixel_to_world(self, pixels, depth_mm) -> np.ndarray:
         """World points (N×3, mm) of raw pixels (N×2) with their measured depths (N,, mm; 0 → NaN)."""
         pixels = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
-        depth = self.depth.apply(np.asarray(depth_mm, dtype=np.float64).reshape(-1))
         rays = undistort_pixels(pixels, self.K, self.distortion)
+        depth = self.depth.apply(np.asarray(depth_mm, dtype=np.float64).reshape(-1), rays)
         cam = np.concatenate([rays * depth[:, None], depth[:, None]], axis=1)
         world = cam @ self.T_world_camera[:3, :3].T + self.T_world_camera[:3, 3]
         world[depth <= 0] = np.nan
@@ -95,30 +105,51 @@ def project_world(points, T_camera_world, K, distortion) -> np.ndarray:
     return project_points(pts @ T_camera_world[:3, :3].T + T_camera_world[:3, 3], K, distortion)
 
 
-def locate_grid(gray, depth_mm, T_camera_world, K, distortion, board: BoardLayout) -> GridCorners:
+def locate_grid(gray, depth_mm, T_camera_world, K, distortion, board: BoardLayout,
+                correction: DepthCorrection | None = None) -> GridCorners:
     """The board's grid corners found in a grey image near where the camera pose projects them.
 
-    Where depth is available, corners whose depth does not show the bare board (a block, the arm) are skipped.
+    With a depth correction, corners whose corrected depth does not show the bare board (a block, the arm) are
+    skipped.
     """
     world = visible_grid_points(board)
     predicted = project_world(world, T_camera_world, K, distortion)
     board_ok = None
-    if depth_mm is not None and np.any(depth_mm > 0):
+    if correction is not None and depth_mm is not None and np.any(depth_mm > 0):
         expected = board_plane_depth(predicted, T_camera_world, K, distortion)
         measured = np.array([sample_depth(depth_mm, p) for p in predicted])
-        board_ok = (measured == 0) | (np.abs(measured - expected) < 0.03 * expected)
+        corrected = correction.apply(measured, undistort_pixels(predicted, K, distortion))
+        board_ok = (measured == 0) | (np.abs(corrected - expected) < GRID_BOARD_TOLERANCE_MM)
     return find_grid_corners(gray, world, predicted, board_ok)
+
+
+def _check_tags_fit(estimate) -> None:
+    """Refuse a pose the tags themselves do not agree on (a tag moved, a wrong layout or K)."""
+    if estimate.method == "pnp" and estimate.reprojection_error_px > MAX_TAG_REPROJECTION_PX:
+        raise CalibrationError(
+            f"the AprilTags {list(estimate.tags_used)} do not fit the board layout: they reproject "
+            f"{estimate.reprojection_error_px:.1f} px RMS from where the layout puts them (a good calibration is "
+            f"below 1 px); check that every tag is where the layout says (--board) and the camera intrinsics (K); the "
+            "previous calibration stays in force"
+        )
+    if estimate.method == "rigid" and estimate.world_error_mm > MAX_RIGID_ERROR_MM:
+        raise CalibrationError(
+            f"the AprilTags {list(estimate.tags_used)} do not fit the board layout in depth: the rigid fit leaves "
+            f"{estimate.world_error_mm:.0f} mm RMS; check the tags' positions (--board), the depth stream and the "
+            "intrinsics; the previous calibration stays in force"
+        )
 
 
 def calibrate(frame, board: BoardLayout = DEFAULT_BOARD, method: str = "pnp", detector: TagDetector | None = None,
               clock_time: str | None = None) -> Calibration:
     """A full calibration from one frame: tags → extrinsic (PnP or rigid) → depth correction → bird's-eye view.
 
-    With PnP the pose is refined with every other grid corner seen on the board; the other half validates it
-    (``grid_rms_px``: how far the grid corners seen lie from where the calibration projects them).
+    With PnP the pose is refined with every other grid corner seen on the board (and the depth correction fitted
+    again for it); the other half validates it (``grid_rms_px``: how far the grid corners seen lie from where
+    the calibration projects them).
 
-    Raises CalibrationError, naming what is wrong (missing tag IDs, no depth, inconsistent intrinsics); the
-    caller keeps its previous calibration.
+    Raises CalibrationError, naming what is wrong (missing tag IDs, tags that do not fit the layout, no depth,
+    depth in other units, inconsistent intrinsics); the caller keeps its previous calibration.
     """
     if method not in METHODS:
         raise CalibrationError(f"unknown calibration method {method!r}; use one of {METHODS}")
@@ -128,23 +159,29 @@ def calibrate(frame, board: BoardLayout = DEFAULT_BOARD, method: str = "pnp", de
             "the depth image is empty (all zeros); check the depth stream and calibrate again; the previous "
             "calibration stays in force"
         )
-    detector = detector or TagDetector()
+    if detector is None or detector.family != board.tag_family:
+        detector = TagDetector(board.tag_family)
     detections = detector.detect(frame.color, ids=board.tag_ids)
     if method == "pnp":
         estimate = solve_pnp(detections, board, frame.K, frame.distortion)
     else:
         estimate = solve_rigid(detections, depth_mm, board, frame.K, frame.distortion)
+    _check_tags_fit(estimate)
+
+    def correction_for(pose):
+        return fit_depth_correction(depth_mm, pose.T_camera_world, frame.K, frame.distortion, board.extent_x,
+                                    board.extent_y)
+
+    correction = correction_for(estimate)
     gray = cv2.cvtColor(frame.color, cv2.COLOR_BGR2GRAY)
-    grid = locate_grid(gray, depth_mm, estimate.T_camera_world, frame.K, frame.distortion, board)
+    grid = locate_grid(gray, depth_mm, estimate.T_camera_world, frame.K, frame.distortion, board, correction)
     fit = np.arange(len(grid.world)) % 2 == 0
     if method == "pnp" and fit.sum() >= MIN_GRID_CORNERS:
         estimate = refine_with_points(estimate, detections, board, grid.world[fit], grid.measured[fit], frame.K,
                                       frame.distortion)
+        correction = correction_for(estimate)
     held_out = GridCorners(grid.world[~fit], project_world(grid.world[~fit], estimate.T_camera_world, frame.K,
                                                            frame.distortion), grid.measured[~fit])
-    correction = fit_depth_correction(
-        depth_mm, estimate.T_camera_world, frame.K, frame.distortion, board.extent_x, board.extent_y
-    )
     return Calibration(
         K=np.array(frame.K, dtype=float),
         distortion=np.array(frame.distortion, dtype=float),
@@ -161,6 +198,7 @@ def calibrate(frame, board: BoardLayout = DEFAULT_BOARD, method: str = "pnp", de
         grid_rms_px=held_out.rms_px,
         grid_corners=len(grid.world),
         created=clock_time or dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
+        board=board.name,
     )
 
 
@@ -183,22 +221,49 @@ def calibration_to_dict(cal: Calibration) -> dict:
         "K": cal.K.tolist(),
         "distortion": cal.distortion.tolist(),
         "extrinsic": cal.T_camera_world.tolist(),
-        "depth_correction": {
-            "scale": cal.depth.scale,
-            "offset_mm": cal.depth.offset_mm,
-            "residual_mm": cal.depth.residual_mm,
-            "samples": cal.depth.samples,
-            "function": f"d_corrected = {cal.depth.scale:.6f} * d_measured {cal.depth.offset_mm:+.3f} mm",
-        },
+        "board": cal.board,
+        "depth_correction": depth_correction_to_dict(cal.depth),
         "homography": None if view is None else view.H.tolist(),
         "birdseye": None if view is None else {"size": list(view.size), "px_per_mm": view.px_per_mm,
                                                "centre_mm": list(view.centre)},
     }
 
 
+def depth_correction_to_dict(correction: DepthCorrection) -> dict:
+    """The record's ``depth_correction``: the fitted terms, the misalignment they mean and the function."""
+    about_x, about_y = correction.misalignment_deg
+    tx, ty = correction.tilt
+    cxx, cyy, cxy = correction.curvature
+    return {
+        "scale": correction.scale,
+        "offset_mm": correction.offset_mm,
+        "tilt": list(correction.tilt),
+        "curvature": list(correction.curvature),
+        "misalignment_deg": {"about_x": about_x, "about_y": about_y},
+        "residual_mm": correction.residual_mm,
+        "samples": correction.samples,
+        "function": (f"d_corrected = d_measured * ({correction.scale:.6f} {tx:+.6f}*xn {ty:+.6f}*yn {cxx:+.6f}*xn^2 "
+                     f"{cyy:+.6f}*yn^2 {cxy:+.6f}*xn*yn) {correction.offset_mm:+.3f} mm"),
+    }
+
+
+def depth_correction_from_dict(doc: dict) -> DepthCorrection:
+    """Inverse of ``depth_correction_to_dict`` (a version-1 record has a scale and offset only)."""
+    tilt = tuple(float(v) for v in doc.get("tilt", (0.0, 0.0)))
+    curvature = tuple(float(v) for v in doc.get("curvature", (0.0, 0.0, 0.0)))
+    correction = DepthCorrection(float(doc["scale"]), float(doc["offset_mm"]), tilt, curvature,
+                                 float(doc.get("residual_mm", 0.0)), int(doc.get("samples", 0)))
+    numbers = (correction.scale, correction.offset_mm, *tilt, *curvature)
+    if len(tilt) != 2 or len(curvature) != 3 or not all(np.isfinite(numbers)) or correction.scale <= 0:
+        raise ValueError("the depth correction needs finite numbers, 2 tilts, 3 curvatures and a positive scale")
+    return correction
+
+
 def calibration_from_dict(doc: dict) -> Calibration:
     """Inverse of ``calibration_to_dict``; raises ValueError/KeyError/TypeError on a malformed document."""
-    if doc.get("format") != CALIBRATION_FORMAT or doc.get("version") != CALIBRATION_VERSION:
+    if not isinstance(doc, dict):
+        raise ValueError("a calibration record is a JSON object")
+    if doc.get("format") != CALIBRATION_FORMAT or doc.get("version") not in CALIBRATION_VERSIONS:
         raise ValueError(f'expected "format": "{CALIBRATION_FORMAT}", "version": {CALIBRATION_VERSION}')
     K = np.array(doc["K"], dtype=float)
     E = np.array(doc["extrinsic"], dtype=float)
@@ -207,7 +272,6 @@ def calibration_from_dict(doc: dict) -> Calibration:
         raise ValueError("K must be 3×3, extrinsic 4×4 and distortion 5 numbers")
     if not np.allclose(E[:3, :3] @ E[:3, :3].T, np.eye(3), atol=1e-6):
         raise ValueError("the extrinsic's rotation part is not a rotation")
-    dc = doc["depth_correction"]
     view = None
     if doc.get("homography") is not None:
         be = doc["birdseye"]
@@ -215,13 +279,12 @@ def calibration_from_dict(doc: dict) -> Calibration:
                             float(be["px_per_mm"]), tuple(float(v) for v in be["centre_mm"]))
     return Calibration(
         K=K, distortion=dist, width=int(doc["width"]), height=int(doc["height"]), T_camera_world=E,
-        depth=DepthCorrection(float(dc["scale"]), float(dc["offset_mm"]), float(dc.get("residual_mm", 0.0)),
-                              int(dc.get("samples", 0))),
+        depth=depth_correction_from_dict(doc["depth_correction"]),
         birdseye=view, method=str(doc["method"]), tags_used=tuple(int(t) for t in doc["tags_used"]),
         tags_rejected=tuple(int(t) for t in doc.get("tags_rejected", ())),
         reprojection_error_px=float(doc["reprojection_error_px"]), world_error_mm=float(doc["world_error_mm"]),
         grid_rms_px=float(doc.get("grid_rms_px", "nan")), grid_corners=int(doc.get("grid_corners", 0)),
-        created=str(doc.get("created", "")),
+        created=str(doc.get("created", "")), board=str(doc.get("board", DEFAULT_BOARD.name)),
     )
 
 
@@ -237,6 +300,6 @@ def load_calibration(path: str | Path) -> Calibration:
         return calibration_from_dict(json.loads(path.read_text()))
     except FileNotFoundError as error:
         raise BadFileError(f"calibration file {path} does not exist; calibrate first") from error
-    except (OSError, ValueError, KeyError, TypeError) as error:
+    except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError) as error:
         raise BadFileError(f"calibration file {path} is not a valid calibration ({error}); it was left untouched "
                            "— calibrate again to replace it") from error

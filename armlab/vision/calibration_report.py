@@ -1,7 +1,8 @@
 """The calibration report: the answers the lab handout asks for, as JSON and PNG images.
 
 - the extrinsic matrix of both methods (PnP and rigid transform) with their errors, the depth-correction
-  function, the (u, v, d) → (x, y, z) equations with the numbers filled in, and the homography;
+  function and the depth's misalignment it fitted, how flat the corrected board reads, the (u, v, d) → (x, y, z)
+  equations with the numbers filled in, and the homography;
 - ``grid.png``: the grid corners the calibration projects (red) over the ones seen in the image (green);
 - ``error_map.png``: the world-point error (mm) at every grid corner seen, as a heat map over the board in the
   bird's-eye view (as the report's Fig. 2).
@@ -16,11 +17,51 @@ import cv2
 import numpy as np
 
 from armlab.files import write_bytes_atomic, write_json_atomic
-from armlab.vision.calibration import Calibration, calibration_to_dict, locate_grid
+from armlab.vision.calibration import Calibration, calibration_to_dict, depth_correction_to_dict, locate_grid
 from armlab.vision.camera_model import sample_depth
 from armlab.vision.grid import GridCorners
+from armlab.vision.heightmap import world_maps
 
 HEAT_MAP_MAX_MM = 10.0
+BARE_BOARD_MM = 8.0
+"""Pixels reading within this of the board (mm) are its bare surface (the labels' threshold for a piece)."""
+CELL_MM = 25.0
+"""Board squares (mm) whose median height is the board's reading there: a small block's face."""
+MIN_CELL_SHARE = 0.6
+"""Share of a square's pixels that must be bare board for its median to count."""
+
+
+@dataclass(frozen=True)
+class BoardFlatness:
+    """How flat the corrected depth puts the bare board (mm): the 95th percentile of |z| over 25 mm squares
+    (what a block's face averages) and over single pixels (which adds the sensor's own noise), and the squares
+    measured."""
+
+    cell_p95_mm: float
+    pixel_p95_mm: float
+    cells: int
+
+
+def board_flatness(frame, cal: Calibration, board) -> BoardFlatness:
+    """The corrected height of the visible bare board in ``frame`` under ``cal``."""
+    maps = world_maps(cal)
+    depth = frame.depth_mm()
+    x, y, z = (maps.A[i] * depth + maps.B[i] for i in range(3))
+    (x0, x1), (y0, y1) = board.extent_x, board.extent_y
+    bare = (depth > 0) & (np.abs(z) < BARE_BOARD_MM) & (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
+    for fixture in board.fixtures:
+        bare &= ~fixture.covers(x, y, z)
+    columns = int(np.ceil((x1 - x0) / CELL_MM))
+    cell = (np.floor((y[bare] - y0) / CELL_MM) * columns + np.floor((x[bare] - x0) / CELL_MM)).astype(np.int64)
+    heights = z[bare]
+    order = np.argsort(cell, kind="stable")
+    cell, heights = cell[order], heights[order]
+    starts = np.flatnonzero(np.r_[True, np.diff(cell) > 0])
+    counts = np.diff(np.r_[starts, len(cell)])
+    full = counts >= MIN_CELL_SHARE * np.median(counts)
+    medians = np.array([np.median(heights[s : s + n]) for s, n, ok in zip(starts, counts, full, strict=True) if ok])
+    return BoardFlatness(float(np.percentile(np.abs(medians), 95)), float(np.percentile(np.abs(heights), 95)),
+                         int(len(medians)))
 
 
 @dataclass(frozen=True)
@@ -43,7 +84,7 @@ def grid_errors(frame, cal: Calibration, board) -> GridErrors:
     """Every visible grid corner: where the image shows it vs where ``cal`` puts it, in px and in mm."""
     gray = cv2.cvtColor(frame.color, cv2.COLOR_BGR2GRAY)
     depth = frame.depth_mm()
-    corners = locate_grid(gray, depth, cal.T_camera_world, cal.K, cal.distortion, board)
+    corners = locate_grid(gray, depth, cal.T_camera_world, cal.K, cal.distortion, board, cal.depth)
     measured_depth = np.array([sample_depth(depth, p) for p in corners.measured])
     world = cal.pixel_to_world(corners.measured, measured_depth)
     return GridErrors(corners, np.linalg.norm(world - corners.world, axis=1))
@@ -57,7 +98,9 @@ def equations(cal: Calibration) -> dict[str, str]:
     lens = "(after removing lens distortion D = " + ", ".join(f"{v:+.5f}" for v in cal.distortion) + ")"
     return {
         "normalise": f"x_n = (u - {K[0, 2]:.2f}) / {K[0, 0]:.2f}, y_n = (v - {K[1, 2]:.2f}) / {K[1, 1]:.2f} {lens}",
-        "depth": f"d' = {cal.depth.scale:.6f} * d {cal.depth.offset_mm:+.3f} mm",
+        "depth": depth_correction_to_dict(cal.depth)["function"].replace("d_corrected", "d'").replace("d_measured",
+                                                                                                         "d"),
+        "depth_misalignment": cal.depth.describe(),
         "camera_point": "[X_c, Y_c, Z_c] = d' * [x_n, y_n, 1]",
         "world_point": f"[x, y, z, 1]^T = E^-1 [X_c, Y_c, Z_c, 1]^T with E^-1 = {fmt}",
         "inverse": "[X_c, Y_c, Z_c, 1]^T = E [x, y, z, 1]^T; [u, v, 1]^T = K [X_c, Y_c, Z_c]^T / Z_c (plus distortion)",
@@ -103,6 +146,11 @@ def error_heat_map(cal: Calibration, errors: GridErrors, board) -> np.ndarray:
     return image
 
 
+def _flatness_record(flat: BoardFlatness) -> dict:
+    return {"p95_abs_z_mm_25mm_squares": flat.cell_p95_mm, "p95_abs_z_mm_pixels": flat.pixel_p95_mm,
+            "squares": flat.cells}
+
+
 def write_report(folder, frame, cal: Calibration, board, alternatives: dict[str, Calibration]) -> dict:
     """Write ``report.json``, ``grid.png`` and ``error_map.png`` into ``folder``; returns the JSON document.
 
@@ -115,6 +163,7 @@ def write_report(folder, frame, cal: Calibration, board, alternatives: dict[str,
         "version": 1,
         "calibration": calibration_to_dict(cal),
         "equations": equations(cal),
+        "board_flatness": _flatness_record(board_flatness(frame, cal, board)),
         "grid_validation": {"corners": int(len(errors.world_error_mm)), "rms_px": errors.rms_px,
                             "rms_mm": errors.rms_mm, "max_mm": float(np.nanmax(errors.world_error_mm))
                             if len(errors.world_error_mm) else None},

@@ -11,9 +11,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from armlab.board import DEFAULT_BOARD
 from armlab.vision.block_drawing import draw_detections
 from armlab.vision.blocks import DetectionConfig, Detections, detect_blocks
 from armlab.vision.calibration import Calibration
+from armlab.vision.color_balance import frame_balance
 from armlab.vision.colors import ColorTable, save_colors
 
 MASK_TINT = np.array([255, 0, 255], np.float32)
@@ -50,11 +52,18 @@ class ColorTuningModel:
         self.table = self.table.with_range(name, index, lower, upper)
 
     def converted(self) -> np.ndarray:
-        """The frame's colour image in the active space (cached per space)."""
+        """The frame's colour image in the active space (cached per space), white-balanced by its board when the
+        table's ranges are for balanced pixels and a calibration places the board."""
         space = self.table.space
         if space not in self._converted:
-            self._converted[space] = self.table.convert(self.frame.color)
+            self._converted[space] = self.table.convert(self.balanced())
         return self._converted[space]
+
+    def balanced(self) -> np.ndarray:
+        """The frame's colour image as the table's ranges see it (BGR)."""
+        if self.table.balance != "board" or self.calibration is None or not np.any(self.frame.depth):
+            return self.frame.color
+        return frame_balance(self.frame, self.calibration, DEFAULT_BOARD).apply(self.frame.color)
 
     def mask(self, name: str) -> np.ndarray:
         """uint8 mask (255 = in range) of colour ``name`` over the whole frame."""

@@ -2,15 +2,17 @@
 
 File format (``resources/colors.json``)::
 
-    {"format": "armlab-colors", "version": 1, "space": "HSV",
+    {"format": "armlab-colors", "version": 2, "space": "HSV", "balance": "board",
      "colors": {"red": {"bgr": [B, G, R],
                         "HSV": [[[lo1, lo2, lo3], [hi1, hi2, hi3]], ...],
                         "YCrCb": [[[lo1, lo2, lo3], [hi1, hi2, hi3]], ...]}, ...}}
 
 Ranges are inclusive, in OpenCV's 8-bit units (HSV: H 0–179, S and V 0–255; YCrCb 0–255 each); ``space``
-names the set used to classify. A region's colour is the class whose ranges hold most of its pixels; when no
-class holds half of them, the reference colour nearest (CIE Lab, lightness down-weighted) to the region's median
-colour decides, with a lower confidence.
+names the set used to classify. With ``"balance": "board"`` the ranges hold pixels white-balanced by the frame's
+board (``color_balance``), so one table serves stations under different light; ``"none"`` (every version-1 file)
+classifies the camera's pixels as they are. A region's colour is the class whose ranges hold most of its pixels
+(at least ``MAJORITY`` of them, or ``PLURALITY`` and twice the next class); otherwise it is ``OTHER``: not one of
+the six (a cyan, pink, black or grey piece, the board).
 """
 
 from __future__ import annotations
@@ -27,25 +29,36 @@ from armlab.errors import BadFileError
 from armlab.files import write_json_atomic
 
 COLORS_FORMAT = "armlab-colors"
-COLORS_VERSION = 1
+COLORS_VERSION = 2
+COLORS_VERSIONS = (1, 2)
+BALANCES = ("board", "none")
 SPACES = ("HSV", "YCrCb")
 COLOR_NAMES = ("red", "orange", "yellow", "green", "blue", "purple")
 """The block colours, in rainbow order."""
+OTHER = "other"
+"""The colour of a region no class holds: not a block's."""
+UNKNOWN = "unknown"
+"""The colour of a block that cannot be seen (under others, its sides out of view)."""
+OTHER_BGR = (200, 200, 200)
+"""How ``OTHER`` and ``UNKNOWN`` are drawn."""
 DEFAULT_COLORS_PATH = Path(__file__).resolve().parents[2] / "resources" / "colors.json"
 CHANNEL_MAX = {"HSV": (179, 255, 255), "YCrCb": (255, 255, 255)}
 CONVERSIONS = {"HSV": cv2.COLOR_BGR2HSV, "YCrCb": cv2.COLOR_BGR2YCrCb}
 MAJORITY = 0.5
 """Share of a region's pixels a class's ranges must hold to win outright."""
+PLURALITY = 0.3
+"""Share a class must hold, with twice any other class's, to win when none holds a majority."""
+SHADE_FLOOR = (50, 30)
+"""Saturation and value (HSV, 0–255) a shaded pixel (a block's side) needs to be classed by its hue alone."""
 ABOUT = (
     "Block colour classes. 'space' picks the ranges used to classify: 'HSV' (OpenCV 8-bit: H 0-179, S and V "
     "0-255) or 'YCrCb' (0-255 each). Each range is [[lower c1, c2, c3], [upper c1, c2, c3]], inclusive; a colour "
-    "may have several ranges (red wraps around H = 0). 'bgr' is the colour's reference appearance (B, G, R 0-255), "
-    "used for drawing and, in CIE Lab, to settle pixels no range claims. The HSV hues agree with the lab's real "
-    "blocks (teams used red 165-179 and 0-7, orange 2-19, yellow 16-30, green 45-90, blue 95-110, purple 109-165)."
+    "may have several ranges (red wraps around H = 0). 'balance': 'board' means the ranges apply to pixels "
+    "white-balanced so that the frame's board is neutral grey 120 (one table for every station and light); 'none' "
+    "applies them to the camera's pixels. 'bgr' is the colour's reference appearance (B, G, R 0-255), used for "
+    "drawing. A region none of the six holds is 'other': not a block."
 )
 """The explanation every saved colour file carries."""
-LIGHTNESS_WEIGHT = 0.3
-"""Weight of CIE L against a and b when matching reference colours (shading changes lightness most)."""
 
 Range = tuple[tuple[int, int, int], tuple[int, int, int]]
 
@@ -69,6 +82,7 @@ class ColorTable:
 
     space: str
     classes: tuple[ColorClass, ...]
+    balance: str = "board"
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -76,6 +90,10 @@ class ColorTable:
 
     def get(self, name: str) -> ColorClass:
         return self.classes[self.names.index(name)]
+
+    def drawing_bgr(self, name: str) -> tuple[int, int, int]:
+        """The colour to draw a region of class ``name`` (``OTHER`` included) in."""
+        return tuple(int(v) for v in self.get(name).bgr) if name in self.names else OTHER_BGR
 
     def with_space(self, space: str) -> ColorTable:
         if space not in SPACES:
@@ -108,44 +126,77 @@ class ColorTable:
 
     @cached_property
     def _lookup(self) -> np.ndarray:
-        """256³ int8 table: the class index of every 8-bit colour in the active space (−1: none)."""
+        """256³ int8 table: the class index of every 8-bit colour in the active space (−1: none). Where the
+        ranges of two classes overlap, the overlap is split halfway between their centres along the axis they
+        differ most on."""
         table = np.full((256, 256, 256), -1, np.int8)
-        for index in range(len(self.classes) - 1, -1, -1):
-            for lower, upper in self.classes[index].ranges(self.space):
-                table[lower[0] : upper[0] + 1, lower[1] : upper[1] + 1, lower[2] : upper[2] + 1] = index
+        boxes = [(index, np.array(lower), np.array(upper)) for index, cls in enumerate(self.classes)
+                 for lower, upper in cls.ranges(self.space)]
+        for index, lower, upper in boxes:
+            table[lower[0] : upper[0] + 1, lower[1] : upper[1] + 1, lower[2] : upper[2] + 1] = index
+        for i, (a, lower_a, upper_a) in enumerate(boxes):
+            for b, lower_b, upper_b in boxes[i + 1 :]:
+                low, high = np.maximum(lower_a, lower_b), np.minimum(upper_a, upper_b)
+                if a == b or np.any(low > high):
+                    continue
+                centre_a, centre_b = (lower_a + upper_a) / 2.0, (lower_b + upper_b) / 2.0
+                axis = int(np.argmax(np.abs(centre_a - centre_b)))
+                middle = int(np.floor((centre_a[axis] + centre_b[axis]) / 2.0))
+                first, second = (a, b) if centre_a[axis] <= centre_b[axis] else (b, a)
+                region = [slice(lo, hi + 1) for lo, hi in zip(low, high, strict=True)]
+                for owner, span in ((first, slice(low[axis], min(middle, high[axis]) + 1)),
+                                    (second, slice(max(middle + 1, low[axis]), high[axis] + 1))):
+                    region[axis] = span
+                    table[tuple(region)] = owner
         return table
+
+    @cached_property
+    def _shade_lookup(self) -> np.ndarray:
+        """256³ int8 table over HSV: the class whose hue range holds a colour that clears ``SHADE_FLOOR``."""
+        table = np.full((256, 256, 256), -1, np.int8)
+        saturation, value = SHADE_FLOOR
+        for index in range(len(self.classes) - 1, -1, -1):
+            for lower, upper in self.classes[index].hsv:
+                table[lower[0] : upper[0] + 1, saturation:, value:] = index
+        return table
+
+    def shade_labels(self, hsv: np.ndarray) -> np.ndarray:
+        """int8 class index of HSV pixels by hue alone (−1: too grey or dark, or no hue range holds it): for the
+        shaded sides of blocks, darker and greyer than the tops the ranges were made for."""
+        return self._shade_lookup.ravel().take(_cells(hsv))
 
     def labels(self, converted: np.ndarray) -> np.ndarray:
         """int8 class index of every pixel of an image already in the active space (−1 where no range holds
-        it; where ranges overlap, the class listed first wins)."""
-        c = np.asarray(converted)
-        return self._lookup[c[..., 0], c[..., 1], c[..., 2]]
+        it; overlapping ranges share their overlap halfway between their centres)."""
+        return self._lookup.ravel().take(_cells(converted))
+
+    def hsv_labels(self, bgr: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """An image's HSV, its class labels and its labels by hue alone (``labels``, ``shade_labels``), the HSV
+        converted and looked up once."""
+        hsv = cv2.cvtColor(np.ascontiguousarray(bgr, dtype=np.uint8), cv2.COLOR_BGR2HSV)
+        cells = _cells(hsv)
+        labels = self._lookup.ravel().take(cells) if self.space == "HSV" else self.labels(self.convert(bgr))
+        return hsv, labels, self._shade_lookup.ravel().take(cells)
 
     def classify(self, bgr_pixels: np.ndarray, labels: np.ndarray | None = None) -> tuple[str, float]:
-        """The colour of a region from its BGR pixels (N×3), and their ``labels`` when already known:
-        (name, confidence 0–1)."""
+        """The colour of a region from its (balanced, where the table says so) BGR pixels (N×3), and their
+        ``labels`` when already known: (name or ``OTHER``, confidence 0–1)."""
         pixels = np.asarray(bgr_pixels, np.uint8).reshape(-1, 3)
         if len(pixels) == 0:
-            return self.classes[0].name, 0.0
+            return OTHER, 0.0
         if labels is None:
             labels = self.labels(self.convert(pixels))
         shares = np.bincount(labels.astype(np.int64) + 1, minlength=len(self.classes) + 1)[1:] / len(pixels)
-        best = int(np.argmax(shares))
-        if shares[best] >= MAJORITY:
+        best, second = np.argsort(shares)[::-1][:2]
+        if shares[best] >= MAJORITY or (shares[best] >= PLURALITY and shares[best] >= 2.0 * shares[second]):
             return self.names[best], float(shares[best])
-        return self.nearest_reference(np.median(pixels, axis=0)), float(shares[best]) / 2.0
-
-    def nearest_reference(self, bgr) -> str:
-        """The class whose reference colour is nearest to ``bgr`` in weighted CIE Lab."""
-        lab = _lab(np.array([bgr], float))
-        refs = _lab(np.array([c.bgr for c in self.classes], float))
-        weights = np.array([LIGHTNESS_WEIGHT, 1.0, 1.0])
-        return self.names[int(np.argmin((((refs - lab) * weights) ** 2).sum(axis=1)))]
+        return OTHER, float(1.0 - shares[best])
 
 
-def _lab(bgr: np.ndarray) -> np.ndarray:
-    pixels = np.clip(bgr, 0, 255).astype(np.float32).reshape(-1, 1, 3) / 255.0
-    return cv2.cvtColor(pixels, cv2.COLOR_BGR2Lab).reshape(-1, 3)
+def _cells(converted: np.ndarray) -> np.ndarray:
+    """Flat indices into a 256³ lookup table of 8-bit three-channel pixels (…×3 → …)."""
+    c = np.asarray(converted).astype(np.int32)
+    return (c[..., 0] << 16) | (c[..., 1] << 8) | c[..., 2]
 
 
 def _check_range(value, space: str, what: str) -> Range:
@@ -168,8 +219,13 @@ def _check_bgr(value, what: str) -> tuple[int, int, int]:
 
 def colors_from_dict(doc: dict) -> ColorTable:
     """A ColorTable from its JSON document; raises ValueError, KeyError or TypeError when malformed."""
-    if doc.get("format") != COLORS_FORMAT or doc.get("version") != COLORS_VERSION:
+    if not isinstance(doc, dict):
+        raise ValueError("a colour table is a JSON object")
+    if doc.get("format") != COLORS_FORMAT or doc.get("version") not in COLORS_VERSIONS:
         raise ValueError(f'expected "format": "{COLORS_FORMAT}", "version": {COLORS_VERSION}')
+    balance = doc.get("balance", "board" if doc["version"] >= 2 else "none")
+    if balance not in BALANCES:
+        raise ValueError(f"'balance' must be one of {BALANCES}, not {balance!r}")
     space = doc["space"]
     if space not in SPACES:
         raise ValueError(f"'space' must be one of {SPACES}, not {space!r}")
@@ -183,7 +239,7 @@ def colors_from_dict(doc: dict) -> ColorTable:
         if not ranges[space]:
             raise ValueError(f"{name}: no {space} range")
         classes.append(ColorClass(name, _check_bgr(entry["bgr"], name), ranges["HSV"], ranges["YCrCb"]))
-    return ColorTable(space, tuple(classes))
+    return ColorTable(space, tuple(classes), balance)
 
 
 def colors_to_dict(table: ColorTable) -> dict:
@@ -196,6 +252,7 @@ def colors_to_dict(table: ColorTable) -> dict:
         "format": COLORS_FORMAT,
         "version": COLORS_VERSION,
         "space": table.space,
+        "balance": table.balance,
         "about": ABOUT,
         "colors": {c.name: {"bgr": list(c.bgr), "HSV": ranges(c.hsv), "YCrCb": ranges(c.ycrcb)}
                    for c in table.classes},
@@ -213,7 +270,7 @@ def load_colors(path: str | Path | None = None) -> ColorTable:
     except FileNotFoundError as error:
         raise BadFileError(f"colour file {path} does not exist; give an existing file or omit it for the "
                            "defaults") from error
-    except (OSError, ValueError, KeyError, TypeError, AttributeError) as error:
+    except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError) as error:
         raise BadFileError(f"colour file {path} is not a valid colour table ({error}); it was left untouched "
                            "— fix it or save it again from the colour tuner") from error
 

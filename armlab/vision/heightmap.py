@@ -1,11 +1,11 @@
 """Per-pixel maps that turn a depth image into world coordinates with one multiply-add (world frame, mm).
 
 For a raw pixel (u, v) with undistorted ray r = (xₙ, yₙ, 1) and world direction D = R_wc·r, a measured depth d
-(mm) gives the world point P = C + (scale·d + offset)·D (``Calibration`` explains the correction), so each world
-coordinate is linear in d: x = A_x(u, v)·d + B_x(u, v), and the same for y and z. The ray also meets a plane
-z = h at x = C_x + (h − C_z)·D_x/D_z (likewise y), which places a region's outline exactly once its height is
-known. A half-resolution copy of the z maps finds what stands on the board quickly. The maps cost ~0.3 s
-per calibration and are cached on its values.
+(mm) gives the world point P = C + (g(u, v)·d + offset)·D, g the depth correction's gain along that ray
+(``depth_correction``), so each world coordinate is linear in d: x = A_x(u, v)·d + B_x(u, v), and the same for
+y and z. The ray also meets a plane z = h at x = C_x + (h − C_z)·D_x/D_z (likewise y), which places a region's
+outline exactly once its height is known. Half-resolution copies of the maps find what stands on the board
+quickly. The maps cost ~0.3 s per calibration and are cached on its values.
 """
 
 from __future__ import annotations
@@ -33,10 +33,10 @@ class WorldMaps:
     camera_centre: np.ndarray
     coarse: tuple[np.ndarray, np.ndarray]
 
-    def coarse_height(self, depth_mm: np.ndarray) -> np.ndarray:
-        """World z (mm) on every second pixel and row, from the depth there (``depth[::2, ::2]`` in mm)."""
+    def coarse_points(self, depth_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World x, y, z (mm) on every second pixel and row, from the depth there (``depth[::2, ::2]`` in mm)."""
         A, B = self.coarse
-        return cv2.add(cv2.multiply(A, depth_mm), B)
+        return tuple(cv2.add(cv2.multiply(A[i], depth_mm), B[i]) for i in range(3))
 
     def height(self, depth_mm: np.ndarray, region: tuple[slice, slice] | None = None) -> np.ndarray:
         """World z (mm) of every pixel of ``depth_mm`` (float32, the whole image or the crop ``region``).
@@ -67,10 +67,10 @@ def _build(cal: Calibration) -> WorldMaps:
     T = cal.T_world_camera
     D = np.column_stack([rays, np.ones(len(rays))]) @ T[:3, :3].T
     centre = T[:3, 3]
-    A = (cal.depth.scale * D).T.reshape(3, cal.height, cal.width).astype(np.float32)
+    A = (cal.depth.gain(rays)[:, None] * D).T.reshape(3, cal.height, cal.width).astype(np.float32)
     B = (centre + cal.depth.offset_mm * D).T.reshape(3, cal.height, cal.width).astype(np.float32)
     slope = (D[:, :2] / D[:, 2:3]).reshape(cal.height, cal.width, 2).astype(np.float32)
-    coarse = (np.ascontiguousarray(A[2, ::2, ::2]), np.ascontiguousarray(B[2, ::2, ::2]))
+    coarse = (np.ascontiguousarray(A[:, ::2, ::2]), np.ascontiguousarray(B[:, ::2, ::2]))
     return WorldMaps(np.ascontiguousarray(A), np.ascontiguousarray(B), slope, centre, coarse)
 
 
@@ -79,8 +79,9 @@ _LOCK = threading.Lock()
 
 
 def _key(cal: Calibration) -> bytes:
+    depth = cal.depth
     numbers = np.concatenate([cal.K.ravel(), cal.distortion.ravel(), cal.T_camera_world.ravel(),
-                              [cal.depth.scale, cal.depth.offset_mm, cal.width, cal.height]])
+                              [depth.scale, depth.offset_mm, *depth.tilt, *depth.curvature, cal.width, cal.height]])
     return numbers.astype(np.float64).tobytes()
 
 

@@ -147,6 +147,45 @@ def corner_ratio(local: np.ndarray) -> float:
     return float(corner.sum() * len(edge) / (edge.sum() * len(corner))) if len(corner) and len(edge) else 1.0
 
 
+@dataclass(frozen=True)
+class Outline:
+    """How square an outline is: ``fill`` (``core_fill``) and ``corners`` (``corner_ratio``)."""
+
+    fill: float
+    corners: float
+
+
+def _centred_ratio(points: np.ndarray) -> float:
+    """``corner_ratio`` of an outline (N×2 px, in order) about the middle of its own rectangle."""
+    yaw = edge_yaw(points)
+    axes = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+    local = points @ axes.T
+    return corner_ratio(local - (local.min(axis=0) + local.max(axis=0)) / 2.0)
+
+
+def _dense_hull(contour: np.ndarray) -> np.ndarray:
+    """The convex hull of a contour (N×2 px) as points one pixel apart along its sides, in order."""
+    hull = cv2.convexHull(contour.astype(np.float32)).reshape(-1, 2).astype(np.float64)
+    ends = np.vstack([hull[1:], hull[:1]])
+    pieces = [a + (b - a) * np.arange(max(1, int(np.hypot(*(b - a)))))[:, None] / max(1, int(np.hypot(*(b - a))))
+              for a, b in zip(hull, ends, strict=True)]
+    return np.vstack(pieces)
+
+
+def outline_shape(mask: np.ndarray) -> Outline | None:
+    """The shape of a mask's largest outline measured in image pixels (uint8 0/1): near a top-down camera a
+    face's image has its world shape to a few percent; None when there is no outline to measure. Its corners are
+    the squarer of the outline's and its convex hull's: a shadow or a seam that notches a square's edge lowers
+    the first, not the second; a disc's hull is a disc."""
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        return None
+    contour = max(contours, key=len).reshape(-1, 2).astype(np.float64)
+    if len(contour) < 8:
+        return None
+    return Outline(core_fill(mask), max(_centred_ratio(contour), _centred_ratio(_dense_hull(contour))))
+
+
 def measure_face(mask: np.ndarray, core: np.ndarray, origin: tuple[int, int], z_face: float,
                  maps: WorldMaps) -> Face | None:
     """The world rectangle of a face (``mask``, ``core``: uint8 0/1 crops whose top-left pixel is ``origin``;

@@ -24,7 +24,10 @@ MAX_HEIGHT_MM = 250.0
 """Tallest thing looked for on the board (a six-block tower is 228 mm)."""
 IN_FRONT_MM = 30.0
 """How much nearer the camera than the arm (mm of depth) a pixel must be seen to be in front of it."""
-CACHE_SIZE = 4
+BASE_MARGIN_MM = 10.0
+"""How much the base's solids are grown to make the zone that identifies the arm."""
+_BASE_KEY = BoardLayout(tags=(), name="arm base", extent_x=(0.0, 0.0), extent_y=(0.0, 0.0))
+CACHE_SIZE = 8
 _BOARD_CACHE: OrderedDict[bytes, np.ndarray] = OrderedDict()
 _LOCK = threading.Lock()
 
@@ -57,6 +60,37 @@ def board_mask(cal: Calibration, board: BoardLayout, height_mm: float = MAX_HEIG
             while len(_BOARD_CACHE) > CACHE_SIZE:
                 _BOARD_CACHE.popitem(last=False)
     return mask
+
+
+def base_zone(cal: Calibration, margin_mm: float = BASE_MARGIN_MM) -> np.ndarray:
+    """Pixels where the arm's base and shoulder turret can appear, whatever its joint angles (uint8 255/0,
+    read-only, cached per calibration): the part of the arm that is always at the same place."""
+    key = _board_key(cal, _BASE_KEY, margin_mm)
+    with _LOCK:
+        mask = _BOARD_CACHE.get(key)
+    if mask is None:
+        mask = np.zeros((cal.height, cal.width), np.uint8)
+        for solid in arm_solids(np.zeros(5), 30.0)[:2]:
+            pixels = np.round(cal.world_to_pixel(solid_points(solid, margin_mm))).astype(np.int32)
+            cv2.fillConvexPoly(mask, cv2.convexHull(pixels), 255)
+        mask.setflags(write=False)
+        with _LOCK:
+            _BOARD_CACHE[key] = mask
+    return mask
+
+
+def without_arm(standing: np.ndarray, zone: np.ndarray) -> np.ndarray:
+    """``standing`` (uint8 mask) without its connected parts that reach into ``zone`` (same shape): the arm,
+    found by its base when the frame carries no joint angles — everything standing on the board that is joined
+    to the base is the arm (a block touching the arm goes with it)."""
+    count, labels = cv2.connectedComponents(standing, connectivity=8)
+    if count <= 1:
+        return standing
+    arm = np.unique(labels[(zone > 0) & (standing > 0)])
+    arm = arm[arm > 0]
+    if not len(arm):
+        return standing
+    return np.where(np.isin(labels, arm), 0, standing).astype(np.uint8)
 
 
 def solid_points(solid, margin_mm: float = 0.0) -> np.ndarray:

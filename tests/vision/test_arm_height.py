@@ -11,7 +11,8 @@ from armlab.kinematics.ik import solve_ik
 from armlab.vision.arm_height import height_error
 from armlab.vision.calibration import calibrate
 
-DEPTH_ERRORS = {"depth_bias_mm": 6.0, "depth_scale": 1.008}
+DEPTH_ERRORS = {"depth_bias_mm": 6.0, "depth_tilt_deg": (-1.3, 0.5)}
+"""The depth errors of a real station: an offset and the depth cloud tilted against the colour camera."""
 
 
 @pytest.fixture(scope="module")

@@ -25,7 +25,8 @@ from armlab.vision.blocks import Block, Detections, detect_blocks
 from armlab.vision.calibration import calibrate
 from armlab.vision.heightmap import world_maps
 
-DEPTH_ERRORS = {"depth_bias_mm": 6.0, "depth_scale": 1.008}
+DEPTH_ERRORS = {"depth_bias_mm": 6.0, "depth_tilt_deg": (-1.3, 0.5)}
+"""The depth errors of a real station: an offset and the depth cloud tilted against the colour camera."""
 CAMERAS = (None, 21, 33)
 REACH_POSE = np.array([0.35, 0.25, 0.35, 0.9, 0.0])
 """The arm stretched forward over the board, gripper down (rad)."""
@@ -153,8 +154,8 @@ def test_pedestals_and_elevated_tags_are_not_blocks(calibration_for):
 
 
 def test_the_arm_is_masked_by_its_joint_angles(calibration_for):
-    """With the arm reaching over the board nothing is reported on it; without joint angles its flat faces
-    show up as distractors."""
+    """With the arm reaching over the board nothing is reported on it; without joint angles (a frame from
+    another program) it is still left out: everything standing on the board joined to its base is the arm."""
     objects = [_cube(1, "red", "large", -200.0, 250.0), _cube(2, "blue", "small", 250.0, 150.0)]
     frame, result = simulated_frame(objects, camera_seed=None, joints=REACH_POSE, **DEPTH_ERRORS)
     assert np.count_nonzero(result.labels == LABEL_ARM) > 20000
@@ -163,7 +164,8 @@ def test_the_arm_is_masked_by_its_joint_angles(calibration_for):
     _assert_matches_truth(detections, objects, result)
     assert len(detections.blocks) == 2 and not detections.distractors
     unmasked = detect_blocks(replace(frame, joints=None), cal)
-    assert unmasked.distractors, "the arm's own faces appear once it is not masked"
+    _assert_matches_truth(unmasked, objects, result)
+    assert len(unmasked.blocks) == 2 and not unmasked.distractors
 
 
 def test_a_still_scene_gives_the_same_detections_frame_after_frame(calibration_for):

@@ -11,7 +11,7 @@ from armlab.vision.calibration import load_calibration
 
 
 def test_prints_the_record_and_writes_the_report(tmp_path, capsys):
-    frame, result = simulated_frame(depth_bias_mm=5.0, depth_scale=1.01)
+    frame, result = simulated_frame(depth_bias_mm=5.0, depth_tilt_deg=(-1.2, 0.6))
     save_frame(frame, tmp_path / "frame")
     assert main(["calibrate", str(tmp_path / "frame"), "--save", str(tmp_path / "cal.json"),
                  "--report", str(tmp_path / "report")]) == 0

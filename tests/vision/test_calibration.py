@@ -12,10 +12,11 @@ from armlab.hardware.sim.scenes import checkpoint_stacks
 from armlab.hardware.sim.world import BOARD_TAGS
 from armlab.kinematics.transforms import invert
 from armlab.vision.calibration import calibrate, load_calibration, save_calibration
-from armlab.vision.camera_model import sample_depth
+from armlab.vision.camera_model import sample_depth, undistort_pixels
 from armlab.vision.extrinsics import rotation_error_deg, solve_rigid
 
-DEPTH_ERRORS = {"depth_bias_mm": 7.0, "depth_scale": 1.01}
+DEPTH_ERRORS = {"depth_bias_mm": 7.0, "depth_tilt_deg": (-1.4, 0.8)}
+"""The depth errors of a real station: an offset and the depth cloud tilted against the colour camera."""
 
 
 def _pose_errors(cal, result):
@@ -91,7 +92,8 @@ def test_world_to_pixel_to_world_round_trip(tag_detector):
     points = np.column_stack([rng.uniform(-400, 400, 50), rng.uniform(-150, 450, 50), rng.uniform(0, 250, 50)])
     pixels = cal.world_to_pixel(points)
     camera_z = points @ cal.T_camera_world[2, :3] + cal.T_camera_world[2, 3]
-    measured_depth = (camera_z - cal.depth.offset_mm) / cal.depth.scale
+    rays = undistort_pixels(pixels, cal.K, cal.distortion)
+    measured_depth = (camera_z - cal.depth.offset_mm) / cal.depth.gain(rays)
     np.testing.assert_allclose(cal.pixel_to_world(pixels, measured_depth), points, atol=1e-6)
 
 

@@ -13,6 +13,7 @@ from armlab.vision.calibration import calibrate
 from armlab.vision.colors import (
     COLOR_NAMES,
     DEFAULT_COLORS_PATH,
+    OTHER,
     colors_to_dict,
     default_colors,
     load_colors,
@@ -71,15 +72,16 @@ def test_missing_and_unparsable_files(tmp_path):
         load_colors(tmp_path / "bad.json")
 
 
-def test_masks_and_labels_agree_and_grey_falls_back_to_the_nearest_reference():
+def test_masks_and_labels_agree_and_colours_outside_the_six_are_other():
+    """The six block colours are their classes; grey (the board), black, white, cyan and pink are none."""
     table = default_colors()
     pixels = np.array([COLOR_BGR[c] for c in COLORS], np.uint8)
     converted = table.convert(pixels)
     assert [table.names[i] for i in table.labels(converted)] == list(COLORS)
     for i, name in enumerate(COLORS):
         assert table.mask(converted, name)[i] == 255
-    name, confidence = table.classify(np.full((50, 3), 128, np.uint8))
-    assert name in COLORS and confidence < 0.5
+    for bgr in ((128, 128, 128), (20, 20, 20), (240, 240, 240), (230, 200, 40), (180, 120, 235)):
+        assert table.classify(np.full((50, 3), bgr, np.uint8))[0] == OTHER, bgr
 
 
 @pytest.mark.parametrize("space", ["HSV", "YCrCb"])

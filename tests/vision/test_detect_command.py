@@ -37,7 +37,8 @@ def test_detect_prints_blocks_and_distractors_in_world_mm(frame_dir, capsys, tmp
     cubes = [o for o in result.objects if o.kind == "cube"]
     assert doc["blocks"] and len(doc["blocks"]) <= len(cubes)
     for block in doc["blocks"]:
-        assert set(block) == {"color", "size", "x", "y", "z", "yaw_deg", "stack_level"}
+        assert set(block) - {"below"} == {"color", "size", "x", "y", "z", "yaw_deg", "stack_level"}
+        assert len(block.get("below", [])) == block["stack_level"]
         assert any(abs(block["x"] - o.x) < 3 and abs(block["y"] - o.y) < 3 and block["color"] == o.color
                    for o in cubes)
     assert {d["kind"] for d in doc["distractors"]} <= {"cylinder", "triangle"}

@@ -439,18 +439,29 @@ def _lighting(model: CameraModel, rng: np.random.Generator | None) -> np.ndarray
     return (field_[..., None] * channel).astype(np.float32)
 
 
+def _depth_gain(model: CameraModel, scale: float, tilt_deg) -> np.ndarray:
+    """Per-pixel factor (H×W float32) from true camera z to reported depth: scale and the depth cloud's tilt."""
+    us, vs = np.meshgrid(np.arange(model.width, dtype=np.float32), np.arange(model.height, dtype=np.float32))
+    xn, yn = (us - model.K[0, 2]) / model.K[0, 0], (vs - model.K[1, 2]) / model.K[1, 1]
+    about_x, about_y = (math.tan(math.radians(float(a))) for a in tilt_deg)
+    return (scale * (1.0 + about_x * yn - about_y * xn)).astype(np.float32)
+
+
 class Renderer:
     """Renders a ``World`` and the arm for one ``CameraModel``; caches the static scene between frames.
 
     ``noise`` switches colour noise, depth noise and dropouts; ``lighting`` the seeded lighting variation
-    (global gain, gradient, colour temperature, vignette). Reported depth is ``depth_scale · z + depth_bias_mm``
-    (mm, before noise and rounding). ``static_renders`` counts how often the static scene was drawn.
+    (global gain, gradient, colour temperature, vignette). Reported depth is
+    ``z · depth_scale · (1 + tan ω_x · yₙ − tan ω_y · xₙ) + depth_bias_mm`` (mm, before noise and rounding), with
+    ``depth_tilt_deg`` = (ω_x, ω_y): the depth cloud turned against the colour camera, as real RealSense
+    cameras show it (1–3°). ``static_renders`` counts how often the static scene was drawn.
     """
 
     def __init__(self, model: CameraModel | None = None, *, noise: bool = True, lighting: bool = True,
-                 depth_bias_mm: float = 0.0, depth_scale: float = 1.0, seed: int = 0):
+                 depth_bias_mm: float = 0.0, depth_scale: float = 1.0, depth_tilt_deg=(0.0, 0.0), seed: int = 0):
         self.model = model or lab_camera()
         self.noise, self.depth_bias_mm, self.depth_scale = noise, float(depth_bias_mm), float(depth_scale)
+        self._depth_gain = _depth_gain(self.model, self.depth_scale, depth_tilt_deg)
         self.static_renders = 0
         self._raster = _Rasteriser(self.model)
         self._rng = np.random.default_rng(seed)
@@ -554,7 +565,7 @@ class Renderer:
         finite = np.isfinite(z)
         z = np.where(finite, z, 0.0).astype(np.float32)
         holes = cv2.morphologyEx(z, cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > DEPTH_EDGE_MM
-        d = z * np.float32(self.depth_scale) + np.float32(self.depth_bias_mm)
+        d = cv2.multiply(z, self._depth_gain) + np.float32(self.depth_bias_mm)
         if self.noise:
             sigma = cv2.multiply(z, z, scale=DEPTH_NOISE_AT_1M * 1e-6)
             d = cv2.add(d, cv2.multiply(sigma, self._depth_noise[self._noise_window()]))

@@ -60,14 +60,16 @@ from armlab.kinematics.transforms import rot_x, rot_z, transform, wrap_angle
 COLORS = ("red", "orange", "yellow", "green", "blue", "purple")
 """Block colours in rainbow order."""
 COLOR_BGR = {
-    "red": (38, 34, 196),
-    "orange": (30, 118, 236),
-    "yellow": (40, 206, 234),
-    "green": (64, 148, 46),
-    "blue": (168, 92, 28),
-    "purple": (124, 48, 112),
+    "red": (32, 23, 108),
+    "orange": (35, 74, 151),
+    "yellow": (21, 183, 233),
+    "green": (57, 85, 30),
+    "blue": (102, 53, 13),
+    "purple": (91, 59, 70),
     "gray": (150, 150, 150),
 }
+"""Block albedos (BGR): the real blocks' top faces as the lab's cameras see them (the median over labelled real
+frames, white-balanced to a grey board of 120), divided by the renderer's light on a top face (0.91)."""
 """Nominal albedo (uint8 B, G, R) of painted wooden blocks per colour; ``gray`` is the pedestals'."""
 LARGE_MM = 38.0
 SMALL_MM = 25.0
@@ -258,7 +260,8 @@ class BoardSpec:
     grid_y_max: float = 475.0
     line_width_mm: float = 2.0
     line_bgr: tuple[int, int, int] = (45, 45, 45)
-    board_bgr: tuple[int, int, int] = (205, 208, 210)
+    board_bgr: tuple[int, int, int] = (120, 129, 125)
+    """The lab's mid-grey board as real stations' cameras see it."""
     mount_x: tuple[float, float] = (-75.0, 75.0)
     mount_y: tuple[float, float] = (-200.0, 75.0)
     mount_bgr: tuple[int, int, int] = (40, 40, 40)
