@@ -197,12 +197,9 @@ def detect_blocks(frame, calibration: Calibration | None, config: DetectionConfi
         cv2.drawContours(patch, [contour], -1, 1, cv2.FILLED, offset=(-half[1].start, -half[0].start))
         patch = cv2.dilate(cv2.resize(patch, None, fx=2, fy=2, interpolation=cv2.INTER_NEAREST), SQUARE_3)
         patch = patch[: depth.shape[0], : depth.shape[1]] > 0
-        bgr = balance.apply(frame.color[window])
-        hsv, labels, hues = config.colors.hsv_labels(bgr)
-        value = hsv[..., 2]
-        gradient = cv2.magnitude(cv2.Sobel(value, cv2.CV_32F, 1, 0), cv2.Sobel(value, cv2.CV_32F, 0, 1))
-        crop = Crop(window, depth, maps.height(depth, window), roi[window] > 0, patch, hsv, labels, hues, gradient)
-        candidates += patch_candidates(crop, config, maps, bgr, calibration.K[:2, 2])
+        crop = Crop(window, depth, maps.height(depth, window), roi[window] > 0, patch,
+                    balance.apply(frame.color[window]), config.colors)
+        candidates += patch_candidates(crop, config, maps, calibration.K[:2, 2])
     return _classify(candidates, config, calibration, maps)
 
 

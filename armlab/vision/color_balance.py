@@ -49,7 +49,7 @@ class Balance:
 NO_BALANCE = Balance()
 BARE_BOARD_MM = 4.0
 """How close to the board (mm) a pixel must read to be bare board."""
-SAMPLE_STEP = 4
+SAMPLE_STEP = 6
 """Every how many half-resolution pixels the bare board is sampled."""
 
 

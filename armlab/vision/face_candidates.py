@@ -12,12 +12,13 @@ around it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
 
-from armlab.vision.colors import OTHER
+from armlab.vision.colors import OTHER, ColorTable
 from armlab.vision.heightmap import WorldMaps
 from armlab.vision.top_faces import Face, Outline, flat_pixels, grow_face, measure_face, outline_shape, smoothed_height
 
@@ -70,23 +71,42 @@ ROW_LENGTH_SHARE = 0.1
 @dataclass(frozen=True, eq=False)
 class Crop:
     """One patch's window of the image (full-resolution slices), its depth and world height (mm), the region
-    of interest and the patch's own pixels there (bool), the window's white-balanced colour in HSV, its
-    colour-class labels and those by hue alone (``ColorTable.shade_labels``; int8, −1: none), and the gradient
-    magnitude of its brightness (float32, Sobel)."""
+    of interest and the patch's own pixels there (bool), and the window's white-balanced colour (BGR) with the
+    colour table that classes it; its HSV, colour-class labels, labels by hue alone (``ColorTable.shade_labels``;
+    int8, −1: none) and the gradient magnitude of its brightness (float32, Sobel) are made when first asked for."""
 
     window: tuple[slice, slice]
     depth: np.ndarray
     height: np.ndarray
     inside: np.ndarray
     patch: np.ndarray
-    hsv: np.ndarray
-    labels: np.ndarray
-    hues: np.ndarray
-    gradient: np.ndarray
+    bgr: np.ndarray
+    table: ColorTable
 
     @property
     def origin(self) -> tuple[int, int]:
         return self.window[0].start, self.window[1].start
+
+    @cached_property
+    def _classes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.table.hsv_labels(self.bgr)
+
+    @property
+    def hsv(self) -> np.ndarray:
+        return self._classes[0]
+
+    @property
+    def labels(self) -> np.ndarray:
+        return self._classes[1]
+
+    @property
+    def hues(self) -> np.ndarray:
+        return self._classes[2]
+
+    @cached_property
+    def gradient(self) -> np.ndarray:
+        value = self.hsv[..., 2]
+        return cv2.magnitude(cv2.Sobel(value, cv2.CV_32F, 1, 0), cv2.Sobel(value, cv2.CV_32F, 0, 1))
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,10 +137,8 @@ class Candidate:
         return (self.face.width + self.face.length) / 2.0
 
 
-def patch_candidates(crop: Crop, config: DetectionConfig, maps: WorldMaps, bgr: np.ndarray, principal: np.ndarray
-                     ) -> list[Candidate]:
-    """The measured faces of one patch (``bgr``: the window's white-balanced colour; ``principal``: the camera's
-    principal point, px)."""
+def patch_candidates(crop: Crop, config: DetectionConfig, maps: WorldMaps, principal: np.ndarray) -> list[Candidate]:
+    """The measured faces of one patch (``principal``: the camera's principal point, px)."""
     z = crop.height
     valid = (crop.depth > 0) & (z > config.min_height_mm) & crop.inside
     holes = (crop.depth == 0) & crop.inside
@@ -144,7 +162,7 @@ def patch_candidates(crop: Crop, config: DetectionConfig, maps: WorldMaps, bgr: 
             if face is None or face.area < config.min_face_mm2:
                 continue
             taken |= mask
-            faces += [_candidate(f, crop, valid, maps, bgr, config, principal) for f in _split_row(face, config, maps)]
+            faces += [_candidate(f, crop, valid, maps, config, principal) for f in _split_row(face, config, maps)]
     return faces
 
 
@@ -261,13 +279,13 @@ def registration_scale(registrations: list[Registration]) -> float:
     return float(np.clip(np.median(shares), 0.0, MAX_REGISTRATION_SCALE))
 
 
-def _candidate(face: Face, crop: Crop, valid, maps: WorldMaps, bgr, config: DetectionConfig,
-               principal: np.ndarray) -> Candidate:
+def _candidate(face: Face, crop: Crop, valid, maps: WorldMaps, config: DetectionConfig, principal: np.ndarray
+               ) -> Candidate:
     """Colour the face from its interior and outline it in colour, measure how rounded it is, and look at the
     pixels up to ``RING_PX`` around it: for the body of a rounded top (a semicircle's), for a rim when it is a
     small block on others."""
     inner = face.core if np.count_nonzero(face.core) >= 10 else face.mask
-    name, confidence = config.colors.classify(bgr[inner], crop.labels[inner])
+    name, confidence = config.colors.classify(crop.bgr[inner], crop.labels[inner])
     shape, registration = Outline(face.fill, face.corners), None
     if name != OTHER and _block_sized(face, config):
         seen = _color_outline(face, crop, config.colors.names.index(name), crop.hues, maps, principal)

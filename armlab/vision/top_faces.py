@@ -25,6 +25,8 @@ SENTINEL_MM = -1000.0
 """Height given to pixels outside the patch so that the flatness test rejects their neighbours."""
 EDGE_STEP = 3
 """Contour points between the ends of an edge segment used for the yaw estimate."""
+SQUARE_CORNERS = 1.15
+"""A corner ratio an outline that has it is square by (no other measure asked for)."""
 CORNER_SIN, EDGE_SIN = math.sin(math.radians(70.0)), math.sin(math.radians(20.0))
 """|sin 2φ| beyond which a bearing φ from a rectangle's axis points to a corner (within 10° of the diagonal),
 and below which it points to an edge (within 10° of the axis)."""
@@ -127,10 +129,13 @@ def edge_yaw(outline: np.ndarray) -> float:
 def core_fill(core: np.ndarray) -> float:
     """Share of its minimum-area rectangle (image px) the flat core's convex hull covers: ≈ 1 for a square top,
     π/4 for a disc, ½ for a triangle. The core keeps the face's corners (growing it back rounds them)."""
-    points = cv2.findNonZero(core)
-    if points is None or len(points) < 3:
+    contours, _ = cv2.findContours(core, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    if not contours or sum(len(c) for c in contours) < 3:
         return 0.0
-    hull = cv2.convexHull(points)
+    return _hull_fill(cv2.convexHull(np.vstack(contours)))
+
+
+def _hull_fill(hull: np.ndarray) -> float:
     (_, _), (w, h), _ = cv2.minAreaRect(hull)
     return float(cv2.contourArea(hull) / max((w + 1.0) * (h + 1.0), 1e-6))
 
@@ -163,27 +168,31 @@ def _centred_ratio(points: np.ndarray) -> float:
     return corner_ratio(local - (local.min(axis=0) + local.max(axis=0)) / 2.0)
 
 
-def _dense_hull(contour: np.ndarray) -> np.ndarray:
-    """The convex hull of a contour (N×2 px) as points one pixel apart along its sides, in order."""
-    hull = cv2.convexHull(contour.astype(np.float32)).reshape(-1, 2).astype(np.float64)
-    ends = np.vstack([hull[1:], hull[:1]])
-    pieces = [a + (b - a) * np.arange(max(1, int(np.hypot(*(b - a)))))[:, None] / max(1, int(np.hypot(*(b - a))))
-              for a, b in zip(hull, ends, strict=True)]
-    return np.vstack(pieces)
+def _dense_hull(hull: np.ndarray) -> np.ndarray:
+    """A convex hull (N×2 px, in order) as points one pixel apart along its sides."""
+    sides = np.roll(hull, -1, axis=0) - hull
+    counts = np.maximum(1, np.hypot(sides[:, 0], sides[:, 1]).astype(int))
+    side = np.repeat(np.arange(len(hull)), counts)
+    step = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    return hull[side] + sides[side] * (step / counts[side])[:, None]
 
 
 def outline_shape(mask: np.ndarray) -> Outline | None:
     """The shape of a mask's largest outline measured in image pixels (uint8 0/1): near a top-down camera a
     face's image has its world shape to a few percent; None when there is no outline to measure. Its corners are
-    the squarer of the outline's and its convex hull's: a shadow or a seam that notches a square's edge lowers
-    the first, not the second; a disc's hull is a disc."""
+    the squarer of the outline's and (when the outline's alone are below ``SQUARE_CORNERS``) its convex hull's: a
+    shadow or a seam that notches a square's edge lowers the first, not the second; a disc's hull is a disc."""
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     if not contours:
         return None
-    contour = max(contours, key=len).reshape(-1, 2).astype(np.float64)
+    contour = max(contours, key=len).reshape(-1, 2)
     if len(contour) < 8:
         return None
-    return Outline(core_fill(mask), max(_centred_ratio(contour), _centred_ratio(_dense_hull(contour))))
+    hull = cv2.convexHull(contour)
+    corners = _centred_ratio(contour.astype(np.float64))
+    if corners < SQUARE_CORNERS:
+        corners = max(corners, _centred_ratio(_dense_hull(hull.reshape(-1, 2).astype(np.float64))))
+    return Outline(_hull_fill(hull), corners)
 
 
 def measure_face(mask: np.ndarray, core: np.ndarray, origin: tuple[int, int], z_face: float,

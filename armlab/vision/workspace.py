@@ -24,6 +24,9 @@ MAX_HEIGHT_MM = 250.0
 """Tallest thing looked for on the board (a six-block tower is 228 mm)."""
 IN_FRONT_MM = 30.0
 """How much nearer the camera than the arm (mm of depth) a pixel must be seen to be in front of it."""
+ARM_GAP_PX = 3
+ARM_GAP = np.ones((ARM_GAP_PX + 1, ARM_GAP_PX + 1), np.uint8)
+"""Gaps (px of the mask given; half resolution in detection: about 6 mm) across which parts of the arm are joined."""
 BASE_MARGIN_MM = 10.0
 """How much the base's solids are grown to make the zone that identifies the arm."""
 _BASE_KEY = BoardLayout(tags=(), name="arm base", extent_x=(0.0, 0.0), extent_y=(0.0, 0.0))
@@ -80,17 +83,21 @@ def base_zone(cal: Calibration, margin_mm: float = BASE_MARGIN_MM) -> np.ndarray
 
 
 def without_arm(standing: np.ndarray, zone: np.ndarray) -> np.ndarray:
-    """``standing`` (uint8 mask) without its connected parts that reach into ``zone`` (same shape): the arm,
-    found by its base when the frame carries no joint angles — everything standing on the board that is joined
-    to the base is the arm (a block touching the arm goes with it)."""
-    count, labels = cv2.connectedComponents(standing, connectivity=8)
+    """``standing`` (uint8 mask) without its parts joined to ``zone`` (same shape): the arm, found by its base when
+    the frame carries no joint angles — everything standing on the board that reaches the base is the arm.
+    Parts count as joined across gaps of up to ``ARM_GAP_PX`` (the depth loses the arm's thin black parts, its
+    fingers come apart from its wrist); a block that close to the arm goes with it."""
+    joined = cv2.dilate(standing, ARM_GAP)
+    count, labels = cv2.connectedComponents(joined, connectivity=8)
     if count <= 1:
         return standing
-    arm = np.unique(labels[(zone > 0) & (standing > 0)])
+    arm = np.unique(labels[(zone > 0) & (joined > 0)])
     arm = arm[arm > 0]
     if not len(arm):
         return standing
-    return np.where(np.isin(labels, arm), 0, standing).astype(np.uint8)
+    covered = np.zeros(count, np.uint8)
+    covered[arm] = 1
+    return np.where(covered[labels] > 0, 0, standing).astype(np.uint8)
 
 
 def solid_points(solid, margin_mm: float = 0.0) -> np.ndarray:
