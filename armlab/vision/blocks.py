@@ -42,13 +42,15 @@ from armlab.vision.heightmap import WorldMaps, world_maps
 from armlab.vision.stack_levels import stack_fit
 from armlab.vision.stack_sides import below_colors
 from armlab.vision.top_faces import Face
-from armlab.vision.workspace import base_zone, region_of_interest, without_arm
+from armlab.vision.workspace import base_zone, fixture_windows, region_of_interest, without_arm
 
 KINDS = ("cylinder", "triangle", "arch", "semicircle", "other")
 """Distractor kinds."""
 MIN_PATCH_PX = 36
 """Smallest bounding box (half-resolution px², about a quarter of a small block's face at 1 m) of a patch
 standing above the board that is looked at."""
+FAR_MM = 1e6
+"""A bound no point reaches (mm)."""
 MAX_SUPPORT_STEP_MM = 80.0
 """Most a face can stand above one it rests on (two large blocks: a rim two blocks down); anything higher over
 a face hovers (a hand, the arm) and does not hide it."""
@@ -176,7 +178,8 @@ def detect_blocks(frame, calibration: Calibration | None, config: DetectionConfi
                              raw, float(to_mm))
     coarse_raw = raw[::2, ::2]
     points = maps.coarse_points(coarse_raw.astype(np.float32) * to_mm)
-    standing = _standing(points, coarse_raw, roi[::2, ::2], config.board, config.min_height_mm)
+    standing = _standing(points, coarse_raw, roi[::2, ::2], config.board, config.min_height_mm,
+                         fixture_windows(calibration, config.board, step=2))
     if frame.joints is None:
         standing = without_arm(standing, base_zone(calibration)[::2, ::2])
     balance = NO_BALANCE
@@ -203,17 +206,18 @@ def detect_blocks(frame, calibration: Calibration | None, config: DetectionConfi
     return _classify(candidates, config, calibration, maps)
 
 
-def _standing(points, raw: np.ndarray, roi: np.ndarray, board: BoardLayout, min_height_mm: float) -> np.ndarray:
-    """uint8 mask (255) of the pixels of a half-resolution point map (x, y, z planes, mm) that stand on the
-    board: higher than ``min_height_mm``, inside the region of interest, over the
-    board's rectangle where they are (a wall or a chair beyond it is not on the board) and not on its
-    fixtures."""
-    x, y, z = points
+def _standing(points: np.ndarray, raw: np.ndarray, roi: np.ndarray, board: BoardLayout, min_height_mm: float,
+              fixtures) -> np.ndarray:
+    """uint8 mask (255) of the pixels of a half-resolution point map (world x, y, z, H×W×3 mm) that stand on the
+    board: higher than ``min_height_mm``, inside the region of interest, over the board's rectangle where they
+    are (a wall or a chair beyond it is not on the board) and not on its fixtures (``fixtures``: each with the
+    window of the map it can show in)."""
     (x0, x1), (y0, y1) = board.extent_x, board.extent_y
-    inside = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1) & (z > min_height_mm)
-    for fixture in board.fixtures:
-        inside &= ~fixture.covers(x, y, z)
-    return np.where(inside & (raw > 0) & (roi > 0), 255, 0).astype(np.uint8)
+    inside = cv2.inRange(points, (x0, y0, min_height_mm), (x1, y1, FAR_MM))
+    for f, window in fixtures:
+        on = cv2.inRange(np.ascontiguousarray(points[window]), (f.x[0], f.y[0], -FAR_MM), (f.x[1], f.y[1], f.top_mm))
+        inside[window] = cv2.subtract(inside[window], on)
+    return cv2.bitwise_and(cv2.bitwise_and(inside, roi), cv2.compare(raw, 0, cv2.CMP_GT))
 
 
 def _kind(c: Candidate, config: DetectionConfig) -> str:

@@ -53,14 +53,14 @@ SAMPLE_STEP = 6
 """Every how many half-resolution pixels the bare board is sampled."""
 
 
-def bare_board_pixels(color: np.ndarray, points, raw_half: np.ndarray, extent_x, extent_y) -> np.ndarray:
-    """BGR samples (N×3) of the bare board: half-resolution pixels (``points``: x, y, z planes in mm of
-    ``raw_half``, the depth at every second pixel and row) that read as the board's surface inside its extent."""
+def bare_board_pixels(color: np.ndarray, points: np.ndarray, raw_half: np.ndarray, extent_x, extent_y) -> np.ndarray:
+    """BGR samples (N×3) of the bare board: half-resolution pixels (``points``: their world x, y, z in mm,
+    H/2×W/2×3, from ``raw_half``, the depth at every second pixel and row) that read as the board's surface
+    inside its extent."""
     step = SAMPLE_STEP
-    x, y, z = (p[::step, ::step] for p in points)
-    bare = ((raw_half[::step, ::step] > 0) & (np.abs(z) < BARE_BOARD_MM) & (x >= extent_x[0]) & (x <= extent_x[1])
-            & (y >= extent_y[0]) & (y <= extent_y[1]))
-    rows, cols = np.nonzero(bare)
+    sampled = np.ascontiguousarray(points[::step, ::step])
+    bare = cv2.inRange(sampled, (extent_x[0], extent_y[0], -BARE_BOARD_MM), (extent_x[1], extent_y[1], BARE_BOARD_MM))
+    rows, cols = np.nonzero((bare > 0) & (raw_half[::step, ::step] > 0))
     return color[rows * 2 * step, cols * 2 * step]
 
 

@@ -42,6 +42,9 @@ MAX_REGISTRATION_SCALE = 0.03
 MIN_REGISTRATION_RADIUS_PX = 150.0
 """Faces nearer the principal point than this show too little of the registration to measure it."""
 MIN_REGISTRATION_FACES = 3
+SQUARE_CORNERS, SQUARE_FILL = 1.2, 0.82
+"""A depth face this square (``corner_ratio``, ``core_fill``) needs no colour outline to be told from a disc (a
+cylinder's reads 1.0–1.06 and 0.7–0.8)."""
 OUTER_PERCENTILE = 97.0
 """Percentile of a face's pixels along the outward direction taken as its outer edge."""
 SHADE_SHARE = 0.7
@@ -206,37 +209,44 @@ def _split_row(face: Face, config: DetectionConfig, maps: WorldMaps) -> list[Fac
     return parts
 
 
-def _color_outline(face: Face, crop: Crop, index: int, hues: np.ndarray, maps: WorldMaps, principal: np.ndarray
-                   ) -> tuple[Outline, Registration] | None:
-    """The face as the colour image shows it, and how far its colour reaches beyond its depth; None when its
-    colour covers too little of it (a colour the table does not hold, a face in shadow).
+def _color_outline(face: Face, crop: Crop, index: int, principal: np.ndarray, shaped: bool
+                   ) -> tuple[Outline | None, Registration] | None:
+    """The face as the colour image shows it — its shape when ``shaped`` (else None) and how far its colour
+    reaches beyond its depth; None when its colour covers too little of it (a colour the table does not hold, a
+    face in shadow).
 
-    The outline is the region of the face's hue (by hue alone: its blurred edges are greyer than its middle) near
-    the depth's face, lit like its interior and free of strong edges (so not the block's sides, shaded or across
-    an edge from its top), that holds most of the face's flat core: crisp corners, where depth edges are blurred
-    round. On real cameras the depth image is also registered to colour a little toward the image centre
-    (principal point ``principal``, px); the shift is measured on the face's outer edge, where no side of the
-    block shows: how much farther out its colour reaches than its depth (``Registration``).
+    The face's colour is the region of its hue (by hue alone: its blurred edges are greyer than its middle) near
+    the depth's face and lit like its interior (not its shaded sides). Its shape is the part of that free of
+    strong edges (so not a side of the block across an edge from its top) that holds most of the face's flat core:
+    crisp corners, where depth edges are blurred round. On real cameras the depth image is also registered to
+    colour a little toward the image centre (principal point ``principal``, px); the shift is measured on the
+    face's outer edge, where no side of the block shows: how much farther out its colour reaches than its depth
+    (``Registration``).
     """
-    inner = face.core if np.count_nonzero(face.core) >= 10 else face.mask
-    brightness = crop.hsv[..., 2]
-    level = float(np.median(brightness[inner]))
-    near = cv2.dilate(face.mask.view(np.uint8), COLOR_REACH) > 0
-    smooth = (crop.gradient < EDGE_SHARE * level) & (brightness >= SHADE_SHARE * level)
-    mask = cv2.morphologyEx((near & smooth & (hues == index)).view(np.uint8), cv2.MORPH_OPEN, SQUARE_3)
-    count, parts = cv2.connectedComponents(mask, connectivity=4)
-    if count < 2:
-        return None
-    held = np.bincount(parts[inner], minlength=count)[1:]
-    best = int(np.argmax(held)) + 1
-    outline = cv2.dilate((parts == best).view(np.uint8), SQUARE_3) & (hues == index).view(np.uint8)
-    if np.count_nonzero(outline & face.mask) < MIN_COLOR_SHARE * np.count_nonzero(face.mask):
-        return None
-    shape = outline_shape(outline)
-    if shape is None:
-        return None
     rows, cols = np.nonzero(face.mask)
-    colour_rows, colour_cols = np.nonzero(outline)
+    reach = COLOR_REACH.shape[0] // 2 + 1
+    top, left = max(int(rows.min()) - reach, 0), max(int(cols.min()) - reach, 0)
+    box = (slice(top, int(rows.max()) + reach + 1), slice(left, int(cols.max()) + reach + 1))
+    mask, core = face.mask[box], face.core[box]
+    inner = core if np.count_nonzero(core) >= 10 else mask
+    brightness = crop.hsv[box][..., 2]
+    level = _median(brightness[inner])
+    hue = crop.hues[box] == index
+    seen = (cv2.dilate(mask.view(np.uint8), COLOR_REACH) > 0) & hue & (brightness >= SHADE_SHARE * level)
+    if shaped:
+        smooth = cv2.morphologyEx((seen & (crop.gradient[box] < EDGE_SHARE * level)).view(np.uint8),
+                                  cv2.MORPH_OPEN, SQUARE_3)
+        count, parts = cv2.connectedComponents(smooth, connectivity=4)
+        if count < 2:
+            return None
+        best = int(np.argmax(np.bincount(parts[inner], minlength=count)[1:])) + 1
+        seen = (cv2.dilate((parts == best).view(np.uint8), SQUARE_3) > 0) & hue
+    if np.count_nonzero(seen & mask) < MIN_COLOR_SHARE * len(rows):
+        return None
+    shape = outline_shape(seen.view(np.uint8)) if shaped else None
+    if shaped and shape is None:
+        return None
+    colour_rows, colour_cols = np.nonzero(seen)
     r0, c0 = crop.origin
     middle = np.array([cols.mean() + c0, rows.mean() + r0])
     radius = float(np.linalg.norm(middle - principal))
@@ -247,8 +257,14 @@ def _color_outline(face: Face, crop: Crop, index: int, hues: np.ndarray, maps: W
         k = min(len(along) - 1, int(OUTER_PERCENTILE / 100.0 * len(along)))
         return float(np.partition(along, k)[k])
 
-    shift = float(np.clip(outer(colour_cols, colour_rows) - outer(cols, rows), 0.0, MAX_REGISTRATION_PX))
+    shift = float(np.clip(outer(colour_cols + left, colour_rows + top) - outer(cols, rows), 0.0, MAX_REGISTRATION_PX))
     return shape, Registration(middle, outward, radius, shift)
+
+
+def _median(values: np.ndarray) -> float:
+    """The median of a 1-D array (the upper one of an even count)."""
+    k = len(values) // 2
+    return float(np.partition(values, k)[k])
 
 
 @dataclass(frozen=True)
@@ -288,9 +304,10 @@ def _candidate(face: Face, crop: Crop, valid, maps: WorldMaps, config: Detection
     name, confidence = config.colors.classify(crop.bgr[inner], crop.labels[inner])
     shape, registration = Outline(face.fill, face.corners), None
     if name != OTHER and _block_sized(face, config):
-        seen = _color_outline(face, crop, config.colors.names.index(name), crop.hues, maps, principal)
+        ambiguous = face.corners < SQUARE_CORNERS or face.fill < SQUARE_FILL
+        seen = _color_outline(face, crop, config.colors.names.index(name), principal, ambiguous)
         if seen is not None:
-            shape, registration = seen
+            shape, registration = seen[0] or shape, seen[1]
     rounded = not cube_like(face, config) and _crown_drop(face, crop, maps) > ROUNDED_DROP_MM
     mask = face.mask.view(np.uint8)
     rows, cols = np.flatnonzero(face.mask.any(axis=1)), np.flatnonzero(face.mask.any(axis=0))

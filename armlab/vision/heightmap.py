@@ -33,10 +33,11 @@ class WorldMaps:
     camera_centre: np.ndarray
     coarse: tuple[np.ndarray, np.ndarray]
 
-    def coarse_points(self, depth_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """World x, y, z (mm) on every second pixel and row, from the depth there (``depth[::2, ::2]`` in mm)."""
+    def coarse_points(self, depth_mm: np.ndarray) -> np.ndarray:
+        """World (x, y, z) (H/2×W/2×3 float32, mm) on every second pixel and row, from the depth there
+        (``depth[::2, ::2]`` in mm)."""
         A, B = self.coarse
-        return tuple(cv2.add(cv2.multiply(A[i], depth_mm), B[i]) for i in range(3))
+        return cv2.add(cv2.multiply(A, cv2.merge([depth_mm, depth_mm, depth_mm])), B)
 
     def height(self, depth_mm: np.ndarray, region: tuple[slice, slice] | None = None) -> np.ndarray:
         """World z (mm) of every pixel of ``depth_mm`` (float32, the whole image or the crop ``region``).
@@ -70,7 +71,7 @@ def _build(cal: Calibration) -> WorldMaps:
     A = (cal.depth.gain(rays)[:, None] * D).T.reshape(3, cal.height, cal.width).astype(np.float32)
     B = (centre + cal.depth.offset_mm * D).T.reshape(3, cal.height, cal.width).astype(np.float32)
     slope = (D[:, :2] / D[:, 2:3]).reshape(cal.height, cal.width, 2).astype(np.float32)
-    coarse = (np.ascontiguousarray(A[:, ::2, ::2]), np.ascontiguousarray(B[:, ::2, ::2]))
+    coarse = tuple(np.ascontiguousarray(np.moveaxis(m[:, ::2, ::2], 0, -1)) for m in (A, B))
     return WorldMaps(np.ascontiguousarray(A), np.ascontiguousarray(B), slope, centre, coarse)
 
 

@@ -31,6 +31,7 @@ BASE_MARGIN_MM = 10.0
 """How much the base's solids are grown to make the zone that identifies the arm."""
 _BASE_KEY = BoardLayout(tags=(), name="arm base", extent_x=(0.0, 0.0), extent_y=(0.0, 0.0))
 CACHE_SIZE = 8
+_WINDOW_CACHE: dict[bytes, list] = {}
 _BOARD_CACHE: OrderedDict[bytes, np.ndarray] = OrderedDict()
 _LOCK = threading.Lock()
 
@@ -82,6 +83,25 @@ def base_zone(cal: Calibration, margin_mm: float = BASE_MARGIN_MM) -> np.ndarray
     return mask
 
 
+def fixture_windows(cal: Calibration, board: BoardLayout, step: int = 1) -> list[tuple[object, tuple[slice, slice]]]:
+    """Each of the board's fixtures with the image window (rows, columns, in pixels of an image subsampled by
+    ``step``) its box projects into: where a pixel can show it (cached per calibration and board)."""
+    key = _board_key(cal, board, float(step)) + repr(board.fixtures).encode()
+    with _LOCK:
+        windows = _WINDOW_CACHE.get(key)
+    if windows is None:
+        windows = []
+        for fixture in board.fixtures:
+            corners = [(x, y, z) for x in fixture.x for y in fixture.y for z in (0.0, fixture.top_mm)]
+            x, y, w, h = cv2.boundingRect(np.round(cal.world_to_pixel(corners) / step).astype(np.int32))
+            rows = slice(max(y - 1, 0), max(y + h + 1, 0))
+            cols = slice(max(x - 1, 0), max(x + w + 1, 0))
+            windows.append((fixture, (rows, cols)))
+        with _LOCK:
+            _WINDOW_CACHE[key] = windows
+    return windows
+
+
 def without_arm(standing: np.ndarray, zone: np.ndarray) -> np.ndarray:
     """``standing`` (uint8 mask) without its parts joined to ``zone`` (same shape): the arm, found by its base when
     the frame carries no joint angles — everything standing on the board that reaches the base is the arm.
@@ -95,9 +115,10 @@ def without_arm(standing: np.ndarray, zone: np.ndarray) -> np.ndarray:
     arm = arm[arm > 0]
     if not len(arm):
         return standing
-    covered = np.zeros(count, np.uint8)
-    covered[arm] = 1
-    return np.where(covered[labels] > 0, 0, standing).astype(np.uint8)
+    out = standing.copy()
+    for label in arm:
+        out[cv2.compare(labels, int(label), cv2.CMP_EQ) > 0] = 0
+    return out
 
 
 def solid_points(solid, margin_mm: float = 0.0) -> np.ndarray:
