@@ -49,6 +49,11 @@ KINDS = ("cylinder", "triangle", "arch", "semicircle", "other")
 MIN_PATCH_PX = 36
 """Smallest bounding box (half-resolution px², about a quarter of a small block's face at 1 m) of a patch
 standing above the board that is looked at."""
+EDGE_MARGIN_MM = 25.0
+"""How far beyond the board's extent (mm) what stands is still looked at: a piece at the edge is seen whole."""
+ON_BOARD_MM = 19.0
+"""How far beyond the board's extent (mm) a piece's centre may lie and it still counts as on the board (half a
+large block: it rests on the board)."""
 FAR_MM = 1e6
 """A bound no point reaches (mm)."""
 MAX_SUPPORT_STEP_MM = 80.0
@@ -210,10 +215,11 @@ def _standing(points: np.ndarray, raw: np.ndarray, roi: np.ndarray, board: Board
               fixtures) -> np.ndarray:
     """uint8 mask (255) of the pixels of a half-resolution point map (world x, y, z, H×W×3 mm) that stand on the
     board: higher than ``min_height_mm``, inside the region of interest, over the board's rectangle where they
-    are (a wall or a chair beyond it is not on the board) and not on its fixtures (``fixtures``: each with the
-    window of the map it can show in)."""
+    are (a wall or a chair beyond it is not on the board; ``EDGE_MARGIN_MM`` more, so that a piece at its edge is
+    seen whole) and not on its fixtures (``fixtures``: each with the window of the map it can show in)."""
     (x0, x1), (y0, y1) = board.extent_x, board.extent_y
-    inside = cv2.inRange(points, (x0, y0, min_height_mm), (x1, y1, FAR_MM))
+    m = EDGE_MARGIN_MM
+    inside = cv2.inRange(points, (x0 - m, y0 - m, min_height_mm), (x1 + m, y1 + m, FAR_MM))
     for f, window in fixtures:
         on = cv2.inRange(np.ascontiguousarray(points[window]), (f.x[0], f.y[0], -FAR_MM), (f.x[1], f.y[1], f.top_mm))
         inside[window] = cv2.subtract(inside[window], on)
@@ -287,18 +293,22 @@ def _distractor(c: Candidate, kind: str, centre: tuple[float, float]) -> Distrac
 
 def _classify(candidates: list[Candidate], config: DetectionConfig, calibration: Calibration, maps: WorldMaps
               ) -> Detections:
-    """Blocks and distractors from the measured faces (faces under higher ones and clipped faces dropped), placed
-    where the colour puts them."""
+    """Blocks and distractors from the measured faces (faces under higher ones, clipped faces and faces off the
+    board dropped), placed where the colour puts them."""
     blocks, distractors = [], []
     registration = registration_scale([c.registration for c in candidates if c.registration is not None])
     supports = {id(c): [s for s in candidates if _supports(s.face, c.face, config, c.rounded)] for c in candidates}
+    (x0, x1), (y0, y1) = config.board.extent_x, config.board.extent_y
+    m = ON_BOARD_MM
     for c in candidates:
         if any(c in supports[id(o)] for o in candidates):
+            continue
+        centre = _centre(c, maps, registration)
+        if not (x0 - m <= centre[0] <= x1 + m and y0 - m <= centre[1] <= y1 + m):
             continue
         kind = _kind(c, config)
         if c.clipped and kind != "cube":
             continue
-        centre = _centre(c, maps, registration)
         block = _block(c, config, supports[id(c)], calibration, centre) if kind == "cube" else None
         if block is not None:
             blocks.append(block)

@@ -137,7 +137,14 @@ def learn_colors(samples: Samples, reference: ColorTable) -> ColorTable:
            for n, p in samples.pixels.items() if len(p) >= MIN_PIXELS}
     if len(hsv) < 2:
         raise ArmLabError(f"learning colours needs labelled top faces of at least two colours; found {sorted(hsv)}")
-    hue = _hue_ranges({n: _hue_extent(px[:, 0], n) for n, px in hsv.items()})
+    extents = {n: _hue_extent(px[:, 0], n) for n, px in hsv.items()}
+    hue = _hue_ranges(extents)
+    for name, (low, high) in hue.items():
+        if low > high:
+            a, b = extents[name]
+            raise ArmLabError(
+                f"the faces labelled {name} have hues {a % 180:.0f}–{b % 180:.0f} (OpenCV 0–179), which overlap "
+                "their neighbouring colours' in the rainbow; check those labels (armlab label) and learn again")
     colors = {}
     for cls in reference.classes:
         entry = {"bgr": list(cls.bgr), "HSV": [[list(lo), list(hi)] for lo, hi in cls.hsv],

@@ -4,8 +4,9 @@ A RealSense's depth is registered to its colour image by a factory depth-to-colo
 colour intrinsics; with a slightly different K (a team's own checkerboard calibration) or a small error in that
 transform, the board the depth sees is tilted against the plane the AprilTags give — 1–3° on real stations — and
 shifted along the optical axis. A small rotation ω of the depth cloud about the camera changes a point's depth by
-d·(ω_x·yₙ − ω_y·xₙ); lens and sensor effects bend it a little more (a shallow bowl of ~3 mm over the board). The
-correction keeps each colour pixel's ray and puts the point back where that ray meets the surface the tags imply::
+d·(ω_x·yₙ − ω_y·xₙ), which the correction's tilt terms take back out; lens and sensor effects bend it a little
+more (a shallow bowl of ~3 mm over the board). The correction keeps each colour pixel's ray and puts the point
+back where that ray meets the surface the tags imply::
 
     d' = d · (scale + t_x·xₙ + t_y·yₙ + c_xx·xₙ² + c_yy·yₙ² + c_xy·xₙ·yₙ) + offset
 
@@ -70,8 +71,9 @@ class DepthCorrection:
 
     @property
     def misalignment_deg(self) -> tuple[float, float]:
-        """The depth cloud's tilt against the tag plane: rotation about the camera's x and y axes (deg)."""
-        return math.degrees(math.atan(self.tilt[1])), math.degrees(math.atan(-self.tilt[0]))
+        """The depth cloud's tilt against the tag plane, which the correction undoes: its rotation about the
+        camera's x and y axes (deg), measured depth ≈ d·(1 + tan ω_x·yₙ − tan ω_y·xₙ)."""
+        return math.degrees(math.atan(-self.tilt[1])), math.degrees(math.atan(self.tilt[0]))
 
     def describe(self) -> str:
         """One line for people: the misalignment and the offset."""

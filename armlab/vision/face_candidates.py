@@ -115,8 +115,9 @@ class Crop:
 @dataclass(frozen=True, eq=False)
 class Candidate:
     """A measured face (from depth: its height, extents and yaw) and the patch it lies in, the shape of its
-    outline as the colour shows it (``shape``: crisp corners for telling squares from discs; the depth face's
-    when the colour gives none) with how far the colour reaches beyond the depth (``registration``), its colour,
+    outline (``shape``: the corners as the colour shows them, crisp where depth edges are blurred round, and the
+    lesser fill of the colour's outline and the depth's flat core; the depth face's alone when the colour gives
+    none) with how far the colour reaches beyond the depth (``registration``), its colour,
     whether it is rounded (a semicircle's crown; then its body's centre and the direction of its ridge, a world
     unit vector), the rim of a larger block one small block lower around it, and whether the region of interest
     cuts it."""
@@ -307,7 +308,9 @@ def _candidate(face: Face, crop: Crop, valid, maps: WorldMaps, config: Detection
         ambiguous = face.corners < SQUARE_CORNERS or face.fill < SQUARE_FILL
         seen = _color_outline(face, crop, config.colors.names.index(name), principal, ambiguous)
         if seen is not None:
-            shape, registration = seen[0] or shape, seen[1]
+            registration = seen[1]
+            if seen[0] is not None:
+                shape = Outline(min(face.fill, seen[0].fill), seen[0].corners)
     rounded = not cube_like(face, config) and _crown_drop(face, crop, maps) > ROUNDED_DROP_MM
     mask = face.mask.view(np.uint8)
     rows, cols = np.flatnonzero(face.mask.any(axis=1)), np.flatnonzero(face.mask.any(axis=0))
