@@ -1,7 +1,8 @@
 """Block detection benchmark: 200 random level-3 scenes against the simulation's ground truth.
 
 Scenes: 50 each of Pick 'n sort, Line 'em up, Stack 'em high and Sort 'n stack at level 3, seen from five camera
-poses with a depth bias and scale error each (calibrated once per pose from an empty board) and a new lighting
+poses with a real station's depth errors each (an offset and the depth cloud tilted against the colour camera;
+calibrated once per pose from an empty board) and a new lighting
 seed per scene; the arm in its sleep pose. Truth is the top of every column whose top face the arm does not hide
 (≥ 90% of it visible). A detection matches the nearest unmatched truth top within 15 mm.
 
@@ -33,16 +34,17 @@ from armlab.vision.calibration import calibrate
 from armlab.vision.heightmap import world_maps
 
 EVENTS = ("pick_n_sort", "line_em_up", "stack_em_high", "sort_n_stack")
-CAMERAS = {None: (0.0, 1.0), 11: (6.0, 1.008), 12: (-5.0, 0.994), 13: (3.0, 1.004), 14: (-8.0, 1.01)}
-"""Camera seed → (depth bias mm, depth scale) of that camera."""
+CAMERAS = {None: (0.0, (0.0, 0.0)), 11: (6.0, (-1.3, 0.5)), 12: (-5.0, (1.8, -0.4)), 13: (3.0, (-0.6, -2.2)),
+           14: (-8.0, (2.4, 1.1))}
+"""Camera seed → (depth bias mm, depth tilt about the camera's x and y, deg) of that camera."""
 TARGETS = {"precision": 0.99, "recall": 0.99, "colour": 0.995, "size": 0.995, "position_p95": 3.0, "yaw_p95": 3.0,
            "distractor_blocks": 0, "time_median": 15.0}
 
 
 def calibrations(detector: TagDetector) -> dict:
     cals = {}
-    for seed, (bias, scale) in CAMERAS.items():
-        frame, _ = simulated_frame(camera_seed=seed, depth_bias_mm=bias, depth_scale=scale)
+    for seed, (bias, tilt) in CAMERAS.items():
+        frame, _ = simulated_frame(camera_seed=seed, depth_bias_mm=bias, depth_tilt_deg=tilt)
         cals[seed] = calibrate(frame, detector=detector)
         world_maps(cals[seed])
     return cals
@@ -63,10 +65,10 @@ def main(argv: list[str] | None = None) -> int:
     for i in range(args.scenes):
         name, seed = EVENTS[i % len(EVENTS)], i // len(EVENTS)
         camera = seeds[i % len(seeds)]
-        bias, scale = CAMERAS[camera]
+        bias, tilt = CAMERAS[camera]
         objects = make_scene(name, 3, seed)
         frame, result = simulated_frame(objects, camera_seed=camera, seed=1000 + i, depth_bias_mm=bias,
-                                        depth_scale=scale)
+                                        depth_tilt_deg=tilt)
         detect_blocks(frame, cals[camera], config)
         start, cpu = time.perf_counter(), time.thread_time()
         detections = detect_blocks(frame, cals[camera], config)

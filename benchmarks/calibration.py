@@ -1,6 +1,7 @@
 """Calibration benchmark on simulated frames with ground truth.
 
-1. Over 50 random lab-like camera poses (with depth bias and scale errors): extrinsic and world-point errors of
+1. Over 50 random lab-like camera poses (with the depth errors of real stations: an offset and the depth cloud
+   tilted up to 3° against the colour camera): extrinsic and world-point errors of
    PnP (tags + grid), the rigid transform (tags + depth) and the naive hand-measured extrinsic of checkpoint 1
    (position measured to ±5 mm, tilt to 2°, roll and yaw taken as zero), and the time to calibrate.
 2. The handout's checkpoint 2, part 1 with the camera rotated: the reported (x, y, z) of the centre of the top
@@ -73,8 +74,9 @@ def run_poses(count: int, detector: TagDetector) -> tuple[dict[str, list[dict]],
     rows: dict[str, list[dict]] = {"pnp": [], "rigid": [], "hand-measured": []}
     failures = []
     for seed in range(count):
-        bias, scale = rng.uniform(-10.0, 10.0), rng.uniform(0.99, 1.01)
-        frame, result = simulated_frame(camera_seed=100 + seed, depth_bias_mm=bias, depth_scale=scale, seed=seed)
+        bias, tilt = rng.uniform(-10.0, 10.0), rng.uniform(-2.1, 2.1, 2)
+        frame, result = simulated_frame(camera_seed=100 + seed, depth_bias_mm=bias, depth_tilt_deg=tuple(tilt),
+                                        seed=seed)
         for method in ("pnp", "rigid"):
             start = time.perf_counter()
             try:
@@ -109,7 +111,7 @@ def run_checkpoint(detector: TagDetector) -> list[tuple]:
     camera = rotated_camera()
     rows = []
     for height, objects in checkpoint_stacks().items():
-        frame, result = simulated_frame(objects=objects, camera=camera, depth_bias_mm=6.0, depth_scale=1.008)
+        frame, result = simulated_frame(objects=objects, camera=camera, depth_bias_mm=6.0, depth_tilt_deg=(-1.3, 0.5))
         cal = calibrate(frame, detector=detector)
         for x, y in CHECKPOINT_SPOTS:
             top = max((o.top for o in objects if (o.x, o.y) == (x, y)), default=0.0)

@@ -178,15 +178,15 @@ class ColorTable:
         labels = self._lookup.ravel().take(cells) if self.space == "HSV" else self.labels(self.convert(bgr))
         return hsv, labels, self._shade_lookup.ravel().take(cells)
 
-    def classify(self, bgr_pixels: np.ndarray, labels: np.ndarray | None = None) -> tuple[str, float]:
-        """The colour of a region from its (balanced, where the table says so) BGR pixels (N×3), and their
-        ``labels`` when already known: (name or ``OTHER``, confidence 0–1)."""
-        pixels = np.asarray(bgr_pixels, np.uint8).reshape(-1, 3)
-        if len(pixels) == 0:
-            return OTHER, 0.0
+    def classify(self, bgr_pixels: np.ndarray | None, labels: np.ndarray | None = None) -> tuple[str, float]:
+        """The colour of a region from its (balanced, where the table says so) BGR pixels (N×3), or from their
+        ``labels`` when already known (the pixels are then not needed): (name or ``OTHER``, confidence 0–1)."""
         if labels is None:
+            pixels = np.asarray(bgr_pixels, np.uint8).reshape(-1, 3)
             labels = self.labels(self.convert(pixels))
-        shares = np.bincount(labels.astype(np.int64) + 1, minlength=len(self.classes) + 1)[1:] / len(pixels)
+        if len(labels) == 0:
+            return OTHER, 0.0
+        shares = np.bincount(labels.astype(np.int64) + 1, minlength=len(self.classes) + 1)[1:] / len(labels)
         best, second = np.argsort(shares)[::-1][:2]
         if shares[best] >= MAJORITY or (shares[best] >= PLURALITY and shares[best] >= 2.0 * shares[second]):
             return self.names[best], float(shares[best])

@@ -1,7 +1,8 @@
-"""``armlab detect FRAME_DIR [--calibration FILE] [--colors FILE] [--image PNG]``: blocks in a saved frame.
+"""``armlab detect FRAME_DIR [--calibration FILE] [--colors FILE] [--board NAME_OR_FILE] [--image PNG]``: blocks in
+a saved frame.
 
-Prints ``{"blocks": [...], "distractors": [...]}`` (DESIGN.md, "Shared formats"). Without ``--calibration`` the
-frame's own AprilTags calibrate the camera first.
+Prints ``{"blocks": [...], "distractors": [...]}``; a stack's top block lists the blocks under it in ``below``.
+Without ``--calibration`` the frame's own AprilTags calibrate the camera first.
 """
 
 from __future__ import annotations
@@ -16,19 +17,20 @@ if TYPE_CHECKING:
     from armlab.vision.calibration import Calibration
 
 
-def calibration_for(frame: Frame, path: str | None) -> Calibration:
-    """The calibration in ``path``, or one made from the frame's own tags when ``path`` is None (imports are
-    deferred so that building the command line stays light)."""
-    from armlab.vision.apriltags import TagDetector
+def calibration_for(frame: Frame, path: str | None, board=None) -> Calibration:
+    """The calibration in ``path``, or one made from the frame's own tags when ``path`` is None (on ``board``, by
+    default the lab's; imports are deferred so that building the command line stays light)."""
+    from armlab.board import DEFAULT_BOARD
     from armlab.vision.calibration import calibrate, load_calibration
 
-    return load_calibration(path) if path else calibrate(frame, detector=TagDetector())
+    return load_calibration(path) if path else calibrate(frame, board or DEFAULT_BOARD)
 
 
 def run_detect(args: argparse.Namespace) -> int:
     """Handler of ``armlab detect``; ArmLabError propagates to the caller's one-line message."""
     import cv2
 
+    from armlab.board import DEFAULT_BOARD, load_board
     from armlab.hardware.frame_folder import load_frame
     from armlab.vision.block_drawing import draw_detections
     from armlab.vision.blocks import DetectionConfig, detect_blocks
@@ -36,8 +38,9 @@ def run_detect(args: argparse.Namespace) -> int:
 
     frame = load_frame(args.frame_dir)
     colors = load_colors(args.colors)
-    calibration = calibration_for(frame, args.calibration)
-    detections = detect_blocks(frame, calibration, DetectionConfig(colors=colors))
+    board = load_board(args.board) if args.board else DEFAULT_BOARD
+    calibration = calibration_for(frame, args.calibration, board)
+    detections = detect_blocks(frame, calibration, DetectionConfig(colors=colors, board=board))
     if args.image:
         cv2.imwrite(args.image, draw_detections(frame.color, detections, calibration, colors))
     json.dump(detections.to_dict(), sys.stdout, indent=2)
@@ -51,6 +54,8 @@ def add_detect_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("frame_dir", help="frame folder (color.png, depth.png, camera.json, joints.json)")
     parser.add_argument("--calibration", help="calibration record (default: calibrate from the frame's tags)")
     parser.add_argument("--colors", help="colour table JSON (default: the shipped resources/colors.json)")
+    parser.add_argument("--board", metavar="NAME_OR_FILE",
+                        help="board layout: a name in resources/boards or a layout JSON file (default rob550)")
     parser.add_argument("--image", metavar="PNG", help="also write the frame with the detections drawn")
     parser.set_defaults(handler=run_detect)
     return parser

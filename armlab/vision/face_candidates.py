@@ -249,7 +249,7 @@ def _color_outline(face: Face, crop: Crop, index: int, principal: np.ndarray, sh
         return None
     colour_rows, colour_cols = np.nonzero(seen)
     r0, c0 = crop.origin
-    middle = np.array([cols.mean() + c0, rows.mean() + r0])
+    middle = np.array([cols.sum() / len(cols) + c0, rows.sum() / len(rows) + r0])
     radius = float(np.linalg.norm(middle - principal))
     outward = (middle - principal) / max(radius, 1e-6)
 
@@ -302,7 +302,7 @@ def _candidate(face: Face, crop: Crop, valid, maps: WorldMaps, config: Detection
     pixels up to ``RING_PX`` around it: for the body of a rounded top (a semicircle's), for a rim when it is a
     small block on others."""
     inner = face.core if np.count_nonzero(face.core) >= 10 else face.mask
-    name, confidence = config.colors.classify(crop.bgr[inner], crop.labels[inner])
+    name, confidence = config.colors.classify(None, crop.labels[inner])
     shape, registration = Outline(face.fill, face.corners), None
     if name != OTHER and _block_sized(face, config):
         ambiguous = face.corners < SQUARE_CORNERS or face.fill < SQUARE_FILL
@@ -369,33 +369,40 @@ def _core_points(face: Face, crop: Crop, maps: WorldMaps) -> np.ndarray:
     return maps.points(crop.depth[rows, cols], rows + r0, cols + c0)
 
 
-def _ridge(points: np.ndarray, centre: np.ndarray) -> np.ndarray | None:
-    """The direction (world unit 2-vector) a rounded top runs along: its least curved one. A quadratic surface is
-    fitted to its points (N×3, mm) about ``centre``; of its curvature's two directions, the ridge is the one
-    along which the height bends least."""
+def _curvature_axes(points: np.ndarray, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The directions (world unit 2-vectors) along which a surface bends most and least: a quadratic surface is
+    fitted to its points (N×3, mm) about ``centre`` and its curvature's two directions are returned, the more
+    curved first; None with too few points."""
     if len(points) < 12:
         return None
     x, y = points[:, 0] - centre[0], points[:, 1] - centre[1]
     A = np.column_stack([np.ones_like(x), x, y, x * x, x * y, y * y])
     (_, _, _, xx, xy, yy), *_ = np.linalg.lstsq(A, points[:, 2], rcond=None)
     values, vectors = np.linalg.eigh(np.array([[2.0 * xx, xy], [xy, 2.0 * yy]]))
-    return vectors[:, int(np.argmin(np.abs(values)))]
+    order = np.argsort(-np.abs(values))
+    return vectors[:, order[0]], vectors[:, order[1]]
+
+
+def _ridge(points: np.ndarray, centre: np.ndarray) -> np.ndarray | None:
+    """The direction (world unit 2-vector) a rounded top runs along: its least curved one."""
+    axes = _curvature_axes(points, centre)
+    return None if axes is None else axes[1]
 
 
 def _crown_drop(face: Face, crop: Crop, maps: WorldMaps) -> float:
-    """How much lower (mm, mean) the outer thirds of the face's flat interior lie than its middle third,
-    across whichever of its axes they drop most: a few mm on a semicircle's rounded crown, ~0 on a flat top."""
+    """How much lower (mm, mean) the outer thirds of the face's flat interior lie than its middle third, along the
+    direction it bends most (a fitted quadratic's, so the answer does not hang on how a near-square face's edges
+    are turned): a few mm on a semicircle's rounded crown, ~0 on a flat top."""
     points = _core_points(face, crop, maps)
-    if len(points) < 30:
+    axes = _curvature_axes(points, face.centre) if len(points) >= 30 else None
+    if axes is None:
         return 0.0
-    local = face.local(points[:, :2])
-    drops = [0.0]
-    for axis in (0, 1):
-        u = np.abs(local[:, axis]) / max(face.extent[axis] / 2.0, 1e-6)
-        middle, outer = points[u < 1.0 / 3.0, 2], points[u > 2.0 / 3.0, 2]
-        if len(middle) >= 10 and len(outer) >= 10:
-            drops.append(float(middle.mean() - outer.mean()))
-    return max(drops)
+    across = np.abs((points[:, :2] - face.centre) @ axes[0])
+    reach = max(float(np.percentile(across, 98)), 1e-6)
+    middle, outer = points[across < reach / 3.0, 2], points[across > 2.0 * reach / 3.0, 2]
+    if len(middle) < 10 or len(outer) < 10:
+        return 0.0
+    return float(middle.mean() - outer.mean())
 
 
 def _body_centre(face: Face, around: np.ndarray) -> np.ndarray:
