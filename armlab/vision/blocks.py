@@ -37,7 +37,17 @@ from armlab.errors import CalibrationError, HardwareError
 from armlab.vision.calibration import Calibration
 from armlab.vision.color_balance import NO_BALANCE, bare_board_pixels, board_balance
 from armlab.vision.colors import OTHER, UNKNOWN, ColorTable, default_colors
-from armlab.vision.face_candidates import RING_PX, SQUARE_3, Candidate, Crop, patch_candidates, registration_scale
+from armlab.vision.face_candidates import (
+    MIN_REGISTRATION_RADIUS_PX,
+    RING_PX,
+    SQUARE_3,
+    Candidate,
+    Crop,
+    block_sized,
+    measure_registration,
+    patch_candidates,
+    registration_scale,
+)
 from armlab.vision.heightmap import WorldMaps, world_maps
 from armlab.vision.stack_levels import stack_fit
 from armlab.vision.stack_sides import below_colors
@@ -54,6 +64,8 @@ EDGE_MARGIN_MM = 25.0
 ON_BOARD_MM = 19.0
 """How far beyond the board's extent (mm) a piece's centre may lie and it still counts as on the board (half a
 large block: it rests on the board)."""
+REGISTRATION_SAMPLE = 7
+"""How many faces the frame's depth registration is measured on (at least)."""
 FAR_MM = 1e6
 """A bound no point reaches (mm)."""
 MAX_SUPPORT_STEP_MM = 80.0
@@ -248,9 +260,23 @@ def _size(c: Candidate, config: DetectionConfig) -> str:
     return "large" if abs(c.edge - config.large_mm) < abs(c.edge - config.small_mm) else "small"
 
 
+def _registrations(candidates: list[Candidate], config: DetectionConfig, principal: np.ndarray) -> list:
+    """The measured registrations of the faces, measured on more of the block-sized coloured faces far from the
+    principal point (farthest first) while fewer than ``REGISTRATION_SAMPLE`` are."""
+    measured = [c.registration for c in candidates if c.registration.shift is not None]
+    waiting = sorted((c for c in candidates if c.registration.shift is None and c.color != OTHER
+                      and c.registration.radius >= MIN_REGISTRATION_RADIUS_PX and block_sized(c.face, config)),
+                     key=lambda c: -c.registration.radius)
+    for c in waiting[: max(0, REGISTRATION_SAMPLE - len(measured))]:
+        found = measure_registration(c, principal)
+        if found is not None:
+            measured.append(found)
+    return measured
+
+
 def _centre(c: Candidate, maps: WorldMaps, registration: float) -> tuple[float, float]:
     """A face's centre (world x, y mm), moved to where the colour puts it under the frame's registration."""
-    centre = c.face.centre if c.registration is None else c.registration.centre(c.face, maps, registration)
+    centre = c.registration.centre(c.face, maps, registration)
     return float(centre[0]), float(centre[1])
 
 
@@ -296,7 +322,7 @@ def _classify(candidates: list[Candidate], config: DetectionConfig, calibration:
     """Blocks and distractors from the measured faces (faces under higher ones, clipped faces and faces off the
     board dropped), placed where the colour puts them."""
     blocks, distractors = [], []
-    registration = registration_scale([c.registration for c in candidates if c.registration is not None])
+    registration = registration_scale(_registrations(candidates, config, calibration.K[:2, 2]))
     supports = {id(c): [s for s in candidates if _supports(s.face, c.face, config, c.rounded)] for c in candidates}
     (x0, x1), (y0, y1) = config.board.extent_x, config.board.extent_y
     m = ON_BOARD_MM

@@ -11,7 +11,7 @@ around it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from typing import TYPE_CHECKING
 
@@ -117,7 +117,8 @@ class Candidate:
     """A measured face (from depth: its height, extents and yaw) and the patch it lies in, the shape of its
     outline (``shape``: the corners as the colour shows them, crisp where depth edges are blurred round, and the
     lesser fill of the colour's outline and the depth's flat core; the depth face's alone when the colour gives
-    none) with how far the colour reaches beyond the depth (``registration``), its colour,
+    none), where it lies in the image with how far the colour reaches beyond the depth (``registration``; measured
+    where the colour outline was made, or later where needed), its colour,
     whether it is rounded (a semicircle's crown; then its body's centre and the direction of its ridge, a world
     unit vector), the rim of a larger block one small block lower around it, and whether the region of interest
     cuts it."""
@@ -125,7 +126,7 @@ class Candidate:
     face: Face
     crop: Crop
     shape: Outline
-    registration: Registration | None
+    registration: Registration
     color: str
     color_confidence: float
     rounded: bool
@@ -157,11 +158,11 @@ def patch_candidates(crop: Crop, config: DetectionConfig, maps: WorldMaps, princ
     for core_mask in cores:
         core_labels = crop.labels[core_mask]
         parts = _split_by_color(core_mask, crop.labels, np.bincount(core_labels + 1, minlength=2)[1:])
-        claimed = np.logical_or.reduce(parts)
+        claimed = parts[0] if len(parts) == 1 else np.logical_or.reduce(parts)
         for part in parts:
             z_face = float(smooth[part].sum() / max(np.count_nonzero(part), 1))
             grown = grow_face(part.view(np.uint8), smooth, valid, holes, z_face, config.band_mm) > 0
-            mask = grown & ~taken & (part | ~claimed)
+            mask = grown & ~taken if len(parts) == 1 else grown & ~taken & (part | ~claimed)
             face = measure_face(mask.view(np.uint8), part.view(np.uint8), crop.origin, z_face, maps)
             if face is None or face.area < config.min_face_mm2:
                 continue
@@ -224,7 +225,7 @@ def _color_outline(face: Face, crop: Crop, index: int, principal: np.ndarray, sh
     face's outer edge, where no side of the block shows: how much farther out its colour reaches than its depth
     (``Registration``).
     """
-    rows, cols = np.nonzero(face.mask)
+    cols, rows = face.contour[:, 0], face.contour[:, 1]
     reach = COLOR_REACH.shape[0] // 2 + 1
     top, left = max(int(rows.min()) - reach, 0), max(int(cols.min()) - reach, 0)
     box = (slice(top, int(rows.max()) + reach + 1), slice(left, int(cols.max()) + reach + 1))
@@ -242,16 +243,14 @@ def _color_outline(face: Face, crop: Crop, index: int, principal: np.ndarray, sh
             return None
         best = int(np.argmax(np.bincount(parts[inner], minlength=count)[1:])) + 1
         seen = (cv2.dilate((parts == best).view(np.uint8), SQUARE_3) > 0) & hue
-    if np.count_nonzero(seen & mask) < MIN_COLOR_SHARE * len(rows):
+    if np.count_nonzero(seen & mask) < MIN_COLOR_SHARE * np.count_nonzero(mask):
         return None
     shape = outline_shape(seen.view(np.uint8)) if shaped else None
     if shaped and shape is None:
         return None
     colour_rows, colour_cols = np.nonzero(seen)
-    r0, c0 = crop.origin
-    middle = np.array([cols.sum() / len(cols) + c0, rows.sum() / len(rows) + r0])
-    radius = float(np.linalg.norm(middle - principal))
-    outward = (middle - principal) / max(radius, 1e-6)
+    placed = placement(face, crop, principal)
+    outward = placed.outward
 
     def outer(c, r):
         along = c * outward[0] + r * outward[1]
@@ -259,7 +258,24 @@ def _color_outline(face: Face, crop: Crop, index: int, principal: np.ndarray, sh
         return float(np.partition(along, k)[k])
 
     shift = float(np.clip(outer(colour_cols + left, colour_rows + top) - outer(cols, rows), 0.0, MAX_REGISTRATION_PX))
-    return shape, Registration(middle, outward, radius, shift)
+    return shape, replace(placed, shift=shift)
+
+
+def placement(face: Face, crop: Crop, principal: np.ndarray) -> Registration:
+    """Where a face lies in the image, its registration shift not measured (``Registration.shift`` None)."""
+    moments = cv2.moments(face.mask.view(np.uint8), binaryImage=True)
+    r0, c0 = crop.origin
+    middle = np.array([moments["m10"] / moments["m00"] + c0, moments["m01"] / moments["m00"] + r0])
+    radius = float(np.linalg.norm(middle - principal))
+    return Registration(middle, (middle - principal) / max(radius, 1e-6), radius, None)
+
+
+def measure_registration(c: Candidate, principal: np.ndarray) -> Registration | None:
+    """A block-sized face's registration shift measured from its colour (None when its colour does not show)."""
+    if c.color not in c.crop.table.names:
+        return None
+    seen = _color_outline(c.face, c.crop, c.crop.table.names.index(c.color), principal, shaped=False)
+    return None if seen is None else seen[1]
 
 
 def _median(values: np.ndarray) -> float:
@@ -271,12 +287,13 @@ def _median(values: np.ndarray) -> float:
 @dataclass(frozen=True)
 class Registration:
     """Where a face lies in the image and how far (px) its colour reaches beyond its depth along ``outward`` (the
-    unit direction away from the principal point, ``radius`` px from it); ``pixel``: the depth face's centre."""
+    unit direction away from the principal point, ``radius`` px from it; None: not measured); ``pixel``: the
+    depth face's centre."""
 
     pixel: np.ndarray
     outward: np.ndarray
     radius: float
-    shift: float
+    shift: float | None
 
     def centre(self, face: Face, maps: WorldMaps, scale: float) -> np.ndarray:
         """The face's centre (world x, y mm) moved ``scale`` × its radius outward: where the colour puts it when
@@ -288,9 +305,11 @@ class Registration:
 
 def registration_scale(registrations: list[Registration]) -> float:
     """The depth's registration toward the image centre (a share of a pixel's distance from the principal point)
-    that the faces of one frame show: the median over faces far enough out to show it, clamped to
-    ``MAX_REGISTRATION_SCALE``; 0 without such faces (a registered camera, the simulated one, shows ~0)."""
-    shares = [r.shift / r.radius for r in registrations if r.radius >= MIN_REGISTRATION_RADIUS_PX]
+    that the faces of one frame show: the median over measured faces far enough out to show it, clamped to
+    ``MAX_REGISTRATION_SCALE``; 0 with fewer than ``MIN_REGISTRATION_FACES`` (a registered camera, the simulated
+    one, shows ~0)."""
+    shares = [r.shift / r.radius for r in registrations if r.shift is not None
+              and r.radius >= MIN_REGISTRATION_RADIUS_PX]
     if len(shares) < MIN_REGISTRATION_FACES:
         return 0.0
     return float(np.clip(np.median(shares), 0.0, MAX_REGISTRATION_SCALE))
@@ -303,18 +322,15 @@ def _candidate(face: Face, crop: Crop, valid, maps: WorldMaps, config: Detection
     small block on others."""
     inner = face.core if np.count_nonzero(face.core) >= 10 else face.mask
     name, confidence = config.colors.classify(None, crop.labels[inner])
-    shape, registration = Outline(face.fill, face.corners), None
-    if name != OTHER and _block_sized(face, config):
-        ambiguous = face.corners < SQUARE_CORNERS or face.fill < SQUARE_FILL
-        seen = _color_outline(face, crop, config.colors.names.index(name), principal, ambiguous)
+    shape, registration = Outline(face.fill, face.corners), placement(face, crop, principal)
+    if name != OTHER and block_sized(face, config) and (face.corners < SQUARE_CORNERS or face.fill < SQUARE_FILL):
+        seen = _color_outline(face, crop, config.colors.names.index(name), principal, shaped=True)
         if seen is not None:
-            registration = seen[1]
-            if seen[0] is not None:
-                shape = Outline(min(face.fill, seen[0].fill), seen[0].corners)
+            shape, registration = Outline(min(face.fill, seen[0].fill), seen[0].corners), seen[1]
     rounded = not cube_like(face, config) and _crown_drop(face, crop, maps) > ROUNDED_DROP_MM
     mask = face.mask.view(np.uint8)
-    rows, cols = np.flatnonzero(face.mask.any(axis=1)), np.flatnonzero(face.mask.any(axis=0))
-    box = crop.inside[max(rows[0] - 2, 0) : rows[-1] + 3, max(cols[0] - 2, 0) : cols[-1] + 3]
+    (left, top), (right, bottom) = face.contour.min(axis=0), face.contour.max(axis=0)
+    box = crop.inside[max(top - 2, 0) : bottom + 3, max(left - 2, 0) : right + 3]
     clipped = not box.all() and bool(np.any((cv2.dilate(mask, SQUARE_5) > 0) & ~crop.inside))
     small_on_top = face.z > config.small_mm + config.stack_tolerance_mm and face.length < (
         config.large_mm + config.small_mm) / 2.0
@@ -336,7 +352,7 @@ def _candidate(face: Face, crop: Crop, valid, maps: WorldMaps, config: Detection
     return Candidate(face, crop, shape, registration, name, confidence, rounded, rim, clipped, body, ridge)
 
 
-def _block_sized(face: Face, config: DetectionConfig) -> bool:
+def block_sized(face: Face, config: DetectionConfig) -> bool:
     """True when a face's depth extents could be a block's (or a cylinder's of a block's width): worth outlining
     in colour. Depth faces come out a few mm small (blurred edges)."""
     slack = 2.0 * config.size_tolerance_mm

@@ -37,8 +37,8 @@ class Face:
     """A flat face: height z (mm), its outline (N×2 world mm), its pixels and those of its flat interior (bool
     masks over a crop whose top-left pixel is ``origin`` (row, col)), and its bounding rectangle in the world:
     centre (2,), extents (2,) along the axes at ``yaw`` and ``yaw`` + 90° (``yaw`` modulo 90°, in (−45°, 45°],
-    rad), ``fill`` (``core_fill``) and ``corners`` (``corner_ratio``); ``width``/``length`` are the shorter and
-    longer extents (mm)."""
+    rad), ``fill`` (``core_fill``) and ``corners`` (``corner_ratio``), its outline in the crop's pixels
+    (``contour``, N×2 column, row); ``width``/``length`` are the shorter and longer extents (mm)."""
 
     z: float
     outline: np.ndarray
@@ -50,6 +50,7 @@ class Face:
     yaw: float
     fill: float
     corners: float
+    contour: np.ndarray
     width: float = field(init=False)
     length: float = field(init=False)
 
@@ -214,4 +215,5 @@ def measure_face(mask: np.ndarray, core: np.ndarray, origin: tuple[int, int], z_
     middle = (lo + hi) / 2.0
     centre = middle @ axes
     return Face(z=z_face, outline=outline, mask=mask.view(bool), core=core.view(bool), origin=origin,
-                centre=centre, extent=hi - lo, yaw=yaw, fill=core_fill(core), corners=corner_ratio(local - middle))
+                centre=centre, extent=hi - lo, yaw=yaw, fill=core_fill(core), corners=corner_ratio(local - middle),
+                contour=contour)
