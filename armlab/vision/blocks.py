@@ -39,7 +39,6 @@ from armlab.vision.color_balance import NO_BALANCE, bare_board_pixels, board_bal
 from armlab.vision.colors import OTHER, UNKNOWN, ColorTable, default_colors
 from armlab.vision.face_candidates import (
     MIN_REGISTRATION_RADIUS_PX,
-    RING_PX,
     SQUARE_3,
     Candidate,
     Crop,
@@ -64,6 +63,9 @@ EDGE_MARGIN_MM = 25.0
 ON_BOARD_MM = 19.0
 """How far beyond the board's extent (mm) a piece's centre may lie and it still counts as on the board (half a
 large block: it rests on the board)."""
+WINDOW_MARGIN_PX = 4
+"""Half-resolution pixels of board kept around a patch's bounding box in its window (the patch itself holds a
+stack's lower blocks and rims; its colour outline looks up to 7 full-resolution pixels beyond a face)."""
 REGISTRATION_SAMPLE = 7
 """How many faces the frame's depth registration is measured on (at least)."""
 FAR_MM = 1e6
@@ -105,7 +107,8 @@ class DetectionConfig:
 @dataclass(frozen=True)
 class Block:
     """A block's visible top face: colour, size class, centre (x, y, z mm; z = top face), yaw (deg, modulo
-    90° in (−45, 45]), blocks under it, confidence 0–1, and the measured edge of the face (mm).
+    90° in (−45, 45]), blocks under it, confidence 0–1, and the edge of its face (mm: the size class's; a real
+    camera's blurred depth measures it a few mm short).
 
     The detector reports cubes only; ``kind`` names another piece the planner is asked to move (an arch or a
     semicircle, made from its ``Distractor``), whose ``yaw_deg`` is then the finger axis that holds it by its
@@ -209,8 +212,8 @@ def detect_blocks(frame, calibration: Calibration | None, config: DetectionConfi
         x, y, w, h = cv2.boundingRect(contour)
         if w * h < MIN_PATCH_PX:
             continue
-        half = (slice(max(y - RING_PX // 2, 0), y + h + RING_PX // 2),
-                slice(max(x - RING_PX // 2, 0), x + w + RING_PX // 2))
+        half = (slice(max(y - WINDOW_MARGIN_PX, 0), y + h + WINDOW_MARGIN_PX),
+                slice(max(x - WINDOW_MARGIN_PX, 0), x + w + WINDOW_MARGIN_PX))
         window = (slice(2 * half[0].start, 2 * half[0].stop), slice(2 * half[1].start, 2 * half[1].stop))
         depth = raw[window].astype(np.float32) * to_mm
         patch = np.zeros((half[0].stop - half[0].start, half[1].stop - half[1].start), np.uint8)

@@ -178,16 +178,22 @@ def _dense_hull(hull: np.ndarray) -> np.ndarray:
     return hull[side] + sides[side] * (step / counts[side])[:, None]
 
 
+def _largest_contour(mask: np.ndarray) -> np.ndarray | None:
+    """The longest outer contour (N×2 px, column, row) of a uint8 0/1 mask; None without one of 8 points."""
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        return None
+    contour = max(contours, key=len).reshape(-1, 2)
+    return contour if len(contour) >= 8 else None
+
+
 def outline_shape(mask: np.ndarray) -> Outline | None:
     """The shape of a mask's largest outline measured in image pixels (uint8 0/1): near a top-down camera a
     face's image has its world shape to a few percent; None when there is no outline to measure. Its corners are
     the squarer of the outline's and (when the outline's alone are below ``SQUARE_CORNERS``) its convex hull's: a
     shadow or a seam that notches a square's edge lowers the first, not the second; a disc's hull is a disc."""
-    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    if not contours:
-        return None
-    contour = max(contours, key=len).reshape(-1, 2)
-    if len(contour) < 8:
+    contour = _largest_contour(mask)
+    if contour is None:
         return None
     hull = cv2.convexHull(contour)
     corners = _centred_ratio(contour.astype(np.float64))
@@ -200,11 +206,8 @@ def measure_face(mask: np.ndarray, core: np.ndarray, origin: tuple[int, int], z_
                  maps: WorldMaps) -> Face | None:
     """The world rectangle of a face (``mask``, ``core``: uint8 0/1 crops whose top-left pixel is ``origin``;
     the Face keeps them as bool views)."""
-    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    if not contours:
-        return None
-    contour = max(contours, key=len).reshape(-1, 2)
-    if len(contour) < 8:
+    contour = _largest_contour(mask)
+    if contour is None:
         return None
     r0, c0 = origin
     outline = maps.on_plane(contour[:, 1] + r0, contour[:, 0] + c0, z_face).astype(np.float64)
