@@ -51,7 +51,7 @@ from armlab.vision.heightmap import WorldMaps, world_maps
 from armlab.vision.stack_levels import stack_fit
 from armlab.vision.stack_sides import below_colors
 from armlab.vision.top_faces import Face
-from armlab.vision.workspace import base_zone, fixture_windows, region_of_interest, without_arm
+from armlab.vision.workspace import base_pixels, fixture_windows, region_of_interest, without_arm
 
 KINDS = ("cylinder", "triangle", "arch", "semicircle", "other")
 """Distractor kinds."""
@@ -201,7 +201,7 @@ def detect_blocks(frame, calibration: Calibration | None, config: DetectionConfi
     standing = _standing(points, coarse_raw, roi[::2, ::2], config.board, config.min_height_mm,
                          fixture_windows(calibration, config.board, step=2))
     if frame.joints is None:
-        standing = without_arm(standing, base_zone(calibration)[::2, ::2])
+        standing = without_arm(standing, base_pixels(calibration, step=2))
     balance = NO_BALANCE
     if config.colors.balance == "board":
         board = config.board
@@ -263,7 +263,7 @@ def _size(c: Candidate, config: DetectionConfig) -> str:
     return "large" if abs(c.edge - config.large_mm) < abs(c.edge - config.small_mm) else "small"
 
 
-def _registrations(candidates: list[Candidate], config: DetectionConfig, principal: np.ndarray) -> list:
+def _registrations(candidates: list[Candidate], config: DetectionConfig) -> list:
     """The measured registrations of the faces, measured on more of the block-sized coloured faces far from the
     principal point (farthest first) while fewer than ``REGISTRATION_SAMPLE`` are."""
     measured = [c.registration for c in candidates if c.registration.shift is not None]
@@ -271,7 +271,7 @@ def _registrations(candidates: list[Candidate], config: DetectionConfig, princip
                       and c.registration.radius >= MIN_REGISTRATION_RADIUS_PX and block_sized(c.face, config)),
                      key=lambda c: -c.registration.radius)
     for c in waiting[: max(0, REGISTRATION_SAMPLE - len(measured))]:
-        found = measure_registration(c, principal)
+        found = measure_registration(c)
         if found is not None:
             measured.append(found)
     return measured
@@ -325,7 +325,7 @@ def _classify(candidates: list[Candidate], config: DetectionConfig, calibration:
     """Blocks and distractors from the measured faces (faces under higher ones, clipped faces and faces off the
     board dropped), placed where the colour puts them."""
     blocks, distractors = [], []
-    registration = registration_scale(_registrations(candidates, config, calibration.K[:2, 2]))
+    registration = registration_scale(_registrations(candidates, config))
     supports = {id(c): [s for s in candidates if _supports(s.face, c.face, config, c.rounded)] for c in candidates}
     (x0, x1), (y0, y1) = config.board.extent_x, config.board.extent_y
     m = ON_BOARD_MM

@@ -152,15 +152,16 @@ def patch_candidates(crop: Crop, config: DetectionConfig, maps: WorldMaps, princ
     n, labels = cv2.connectedComponents(flat, connectivity=4)
     counts = np.bincount(labels.ravel(), minlength=n)
     heights = np.bincount(labels.ravel(), weights=smooth.ravel(), minlength=n) / np.maximum(counts, 1)
-    cores = [labels == i for i in sorted(range(1, n), key=lambda i: -heights[i]) if counts[i] >= MIN_CORE_PX]
+    classes = len(crop.table.names) + 1
+    color_counts = np.bincount((labels * classes + crop.labels + 1).ravel(), minlength=n * classes).reshape(n, classes)
     taken = np.zeros(z.shape, bool)
     faces = []
-    for core_mask in cores:
-        core_labels = crop.labels[core_mask]
-        parts = _split_by_color(core_mask, crop.labels, np.bincount(core_labels + 1, minlength=2)[1:])
+    for i in sorted((i for i in range(1, n) if counts[i] >= MIN_CORE_PX), key=lambda i: -heights[i]):
+        core_mask = labels == i
+        parts = _split_by_color(core_mask, crop.labels, color_counts[i, 1:])
         claimed = parts[0] if len(parts) == 1 else np.logical_or.reduce(parts)
         for part in parts:
-            z_face = float(smooth[part].sum() / max(np.count_nonzero(part), 1))
+            z_face = float(heights[i] if len(parts) == 1 else smooth[part].sum() / max(np.count_nonzero(part), 1))
             grown = grow_face(part.view(np.uint8), smooth, valid, holes, z_face, config.band_mm) > 0
             mask = grown & ~taken if len(parts) == 1 else grown & ~taken & (part | ~claimed)
             face = measure_face(mask.view(np.uint8), part.view(np.uint8), crop.origin, z_face, maps)
@@ -211,7 +212,7 @@ def _split_row(face: Face, config: DetectionConfig, maps: WorldMaps) -> list[Fac
     return parts
 
 
-def _color_outline(face: Face, crop: Crop, index: int, principal: np.ndarray, shaped: bool
+def _color_outline(face: Face, crop: Crop, index: int, placed: Registration, shaped: bool
                    ) -> tuple[Outline | None, Registration] | None:
     """The face as the colour image shows it — its shape when ``shaped`` (else None) and how far its colour
     reaches beyond its depth; None when its colour covers too little of it (a colour the table does not hold, a
@@ -221,9 +222,9 @@ def _color_outline(face: Face, crop: Crop, index: int, principal: np.ndarray, sh
     the depth's face and lit like its interior (not its shaded sides). Its shape is the part of that free of
     strong edges (so not a side of the block across an edge from its top) that holds most of the face's flat core:
     crisp corners, where depth edges are blurred round. On real cameras the depth image is also registered to
-    colour a little toward the image centre (principal point ``principal``, px); the shift is measured on the
-    face's outer edge, where no side of the block shows: how much farther out its colour reaches than its depth
-    (``Registration``).
+    colour a little toward the image centre; the shift is measured on the face's outer edge (``placed``: where the
+    face lies, away from the principal point), where no side of the block shows: how much farther out its colour
+    reaches than its depth (``Registration``).
     """
     cols, rows = face.contour[:, 0], face.contour[:, 1]
     reach = COLOR_REACH.shape[0] // 2 + 1
@@ -232,7 +233,7 @@ def _color_outline(face: Face, crop: Crop, index: int, principal: np.ndarray, sh
     mask, core = face.mask[box], face.core[box]
     inner = core if np.count_nonzero(core) >= 10 else mask
     brightness = crop.hsv[box][..., 2]
-    level = _median(brightness[inner])
+    level = _quantile(brightness[inner], 0.5)
     hue = crop.hues[box] == index
     seen = (cv2.dilate(mask.view(np.uint8), COLOR_REACH) > 0) & hue & (brightness >= SHADE_SHARE * level)
     if shaped:
@@ -249,13 +250,10 @@ def _color_outline(face: Face, crop: Crop, index: int, principal: np.ndarray, sh
     if shaped and shape is None:
         return None
     colour_rows, colour_cols = np.nonzero(seen)
-    placed = placement(face, crop, principal)
     outward = placed.outward
 
     def outer(c, r):
-        along = c * outward[0] + r * outward[1]
-        k = min(len(along) - 1, int(OUTER_PERCENTILE / 100.0 * len(along)))
-        return float(np.partition(along, k)[k])
+        return _quantile(c * outward[0] + r * outward[1], OUTER_PERCENTILE / 100.0)
 
     shift = float(np.clip(outer(colour_cols + left, colour_rows + top) - outer(cols, rows), 0.0, MAX_REGISTRATION_PX))
     return shape, replace(placed, shift=shift)
@@ -270,17 +268,17 @@ def placement(face: Face, crop: Crop, principal: np.ndarray) -> Registration:
     return Registration(middle, (middle - principal) / max(radius, 1e-6), radius, None)
 
 
-def measure_registration(c: Candidate, principal: np.ndarray) -> Registration | None:
+def measure_registration(c: Candidate) -> Registration | None:
     """A block-sized face's registration shift measured from its colour (None when its colour does not show)."""
     if c.color not in c.crop.table.names:
         return None
-    seen = _color_outline(c.face, c.crop, c.crop.table.names.index(c.color), principal, shaped=False)
+    seen = _color_outline(c.face, c.crop, c.crop.table.names.index(c.color), c.registration, shaped=False)
     return None if seen is None else seen[1]
 
 
-def _median(values: np.ndarray) -> float:
-    """The median of a 1-D array (the upper one of an even count)."""
-    k = len(values) // 2
+def _quantile(values: np.ndarray, share: float) -> float:
+    """The value of a 1-D array at ``share`` (0–1) of its sorted order (nearest rank, no interpolation)."""
+    k = min(len(values) - 1, int(share * len(values)))
     return float(np.partition(values, k)[k])
 
 
@@ -324,7 +322,7 @@ def _candidate(face: Face, crop: Crop, valid, maps: WorldMaps, config: Detection
     name, confidence = config.colors.classify(None, crop.labels[inner])
     shape, registration = Outline(face.fill, face.corners), placement(face, crop, principal)
     if name != OTHER and block_sized(face, config) and (face.corners < SQUARE_CORNERS or face.fill < SQUARE_FILL):
-        seen = _color_outline(face, crop, config.colors.names.index(name), principal, shaped=True)
+        seen = _color_outline(face, crop, config.colors.names.index(name), registration, shaped=True)
         if seen is not None:
             shape, registration = Outline(min(face.fill, seen[0].fill), seen[0].corners), seen[1]
     rounded = not cube_like(face, config) and _crown_drop(face, crop, maps) > ROUNDED_DROP_MM
@@ -393,7 +391,10 @@ def _curvature_axes(points: np.ndarray, centre: np.ndarray) -> tuple[np.ndarray,
         return None
     x, y = points[:, 0] - centre[0], points[:, 1] - centre[1]
     A = np.column_stack([np.ones_like(x), x, y, x * x, x * y, y * y])
-    (_, _, _, xx, xy, yy), *_ = np.linalg.lstsq(A, points[:, 2], rcond=None)
+    try:
+        _, _, _, xx, xy, yy = np.linalg.solve(A.T @ A, A.T @ points[:, 2])
+    except np.linalg.LinAlgError:
+        return None
     values, vectors = np.linalg.eigh(np.array([[2.0 * xx, xy], [xy, 2.0 * yy]]))
     order = np.argsort(-np.abs(values))
     return vectors[:, order[0]], vectors[:, order[1]]
@@ -414,7 +415,7 @@ def _crown_drop(face: Face, crop: Crop, maps: WorldMaps) -> float:
     if axes is None:
         return 0.0
     across = np.abs((points[:, :2] - face.centre) @ axes[0])
-    reach = max(float(np.percentile(across, 98)), 1e-6)
+    reach = max(_quantile(across, 0.98), 1e-6)
     middle, outer = points[across < reach / 3.0, 2], points[across > 2.0 * reach / 3.0, 2]
     if len(middle) < 10 or len(outer) < 10:
         return 0.0

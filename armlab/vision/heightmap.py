@@ -50,11 +50,14 @@ class WorldMaps:
 
     def points(self, depth_mm: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """World points (N×3, mm) of the pixels (rows, cols) whose depths (N,, mm) are given."""
-        return (self.A[:, rows, cols] * np.asarray(depth_mm, np.float32) + self.B[:, rows, cols]).T
+        index = np.asarray(rows) * self.A.shape[2] + cols
+        a, b = (m.reshape(3, -1).take(index, axis=1) for m in (self.A, self.B))
+        return (a * np.asarray(depth_mm, np.float32) + b).T
 
     def on_plane(self, rows, cols, z: float) -> np.ndarray:
         """World (x, y) (N×2, mm) where the rays of pixels (rows, cols) meet the plane at height ``z``."""
-        return self.camera_centre[:2] + (z - self.camera_centre[2]) * self.slope[rows, cols]
+        slope = self.slope.reshape(-1, 2).take(np.asarray(rows) * self.slope.shape[1] + cols, axis=0)
+        return self.camera_centre[:2] + (z - self.camera_centre[2]) * slope
 
 
 def _build(cal: Calibration) -> WorldMaps:

@@ -41,12 +41,9 @@ def _walk(crop, table, start: np.ndarray, direction: np.ndarray, length: int, ha
     cols = np.clip(np.rint(points[..., 0] - c0).astype(int), 0, w - 1)
     rows = np.clip(np.rint(points[..., 1] - r0).astype(int), 0, h - 1)
     labels = table.shade_labels(crop.hsv[rows, cols])
-    out = np.full(length, -1, np.int64)
-    for i, row in enumerate(labels):
-        counts = np.bincount(row[row >= 0].astype(np.int64), minlength=len(table.names))
-        if counts.size and counts.max() >= STRIP_MAJORITY * len(row):
-            out[i] = int(np.argmax(counts))
-    return out
+    counts = (labels[..., None] == np.arange(len(table.names))).sum(axis=1)
+    best = np.argmax(counts, axis=1)
+    return np.where(counts[np.arange(length), best] >= STRIP_MAJORITY * labels.shape[1], best, -1)
 
 
 def _runs(walk: np.ndarray) -> list[int]:

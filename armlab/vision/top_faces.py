@@ -83,11 +83,11 @@ class Face:
 def smoothed_height(z: np.ndarray, valid: np.ndarray) -> np.ndarray:
     """3×3 mean of ``z`` over ``valid`` pixels only (float32), SENTINEL_MM where none is valid: a pixel without
     depth inside a face (a dropout, a seam) takes its neighbours' height instead of breaking the face apart."""
-    weight = valid.astype(np.float32)
-    total = cv2.boxFilter(np.where(valid, z, 0.0).astype(np.float32), -1, (3, 3), normalize=False)
+    weight = valid.view(np.uint8).astype(np.float32)
+    total = cv2.boxFilter(cv2.multiply(z, weight), -1, (3, 3), normalize=False)
     count = cv2.boxFilter(weight, -1, (3, 3), normalize=False)
-    out = np.full(z.shape, SENTINEL_MM, np.float32)
-    np.divide(total, count, out=out, where=count > 0)
+    out = cv2.divide(total, count)
+    out[count < 0.5] = SENTINEL_MM
     return out
 
 
@@ -100,15 +100,19 @@ def flat_pixels(smooth: np.ndarray, flat_range_mm: float) -> np.ndarray:
 def grow_face(core: np.ndarray, smooth: np.ndarray, valid: np.ndarray, holes: np.ndarray, z: float,
               band_mm: float) -> np.ndarray:
     """The face around a core (uint8 0/1): within 3 px of it, valid pixels at its height and pixels without
-    depth, holes filled."""
-    near = cv2.dilate(core, GROWTH)
-    grown = near & (((np.abs(smooth - z) < band_mm) & valid) | holes).view(np.uint8)
-    grown |= core
+    depth, holes filled (worked out in the core's neighbourhood only)."""
+    x, y, w, h = cv2.boundingRect(core)
+    reach = GROWTH.shape[0] // 2
+    box = (slice(max(y - reach, 0), y + h + reach), slice(max(x - reach, 0), x + w + reach))
+    near = cv2.dilate(core[box], GROWTH)
+    grown = near & (((np.abs(smooth[box] - z) < band_mm) & valid[box]) | holes[box]).view(np.uint8)
+    grown |= core[box]
     contours, _ = cv2.findContours(grown, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    if not contours:
-        return grown
-    filled = np.zeros_like(grown)
-    cv2.drawContours(filled, [max(contours, key=cv2.contourArea)], -1, 1, cv2.FILLED)
+    filled = np.zeros_like(core)
+    if contours:
+        grown[:] = 0
+        cv2.drawContours(grown, [max(contours, key=cv2.contourArea)], -1, 1, cv2.FILLED)
+        filled[box] = grown
     return filled
 
 

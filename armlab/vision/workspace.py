@@ -33,6 +33,7 @@ _BASE_KEY = BoardLayout(tags=(), name="arm base", extent_x=(0.0, 0.0), extent_y=
 CACHE_SIZE = 8
 _WINDOW_CACHE: dict[bytes, list] = {}
 _BOARD_CACHE: OrderedDict[bytes, np.ndarray] = OrderedDict()
+_PIXELS_CACHE: OrderedDict[bytes, tuple[np.ndarray, np.ndarray]] = OrderedDict()
 _LOCK = threading.Lock()
 
 
@@ -102,16 +103,33 @@ def fixture_windows(cal: Calibration, board: BoardLayout, step: int = 1) -> list
     return windows
 
 
-def without_arm(standing: np.ndarray, zone: np.ndarray) -> np.ndarray:
-    """``standing`` (uint8 mask) without its parts joined to ``zone`` (same shape): the arm, found by its base when
-    the frame carries no joint angles — everything standing on the board that reaches the base is the arm.
-    Parts count as joined across gaps of up to ``ARM_GAP_PX`` (the depth loses the arm's thin black parts, its
-    fingers come apart from its wrist); a block that close to the arm goes with it."""
+def base_pixels(cal: Calibration, step: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """The (rows, columns) of the ``base_zone`` in an image subsampled by ``step`` (read-only, cached per
+    calibration)."""
+    key = _board_key(cal, _BASE_KEY, float(step))
+    with _LOCK:
+        pixels = _PIXELS_CACHE.get(key)
+    if pixels is None:
+        pixels = np.nonzero(base_zone(cal)[::step, ::step])
+        for index in pixels:
+            index.setflags(write=False)
+        with _LOCK:
+            _PIXELS_CACHE[key] = pixels
+            while len(_PIXELS_CACHE) > CACHE_SIZE:
+                _PIXELS_CACHE.popitem(last=False)
+    return pixels
+
+
+def without_arm(standing: np.ndarray, zone: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """``standing`` (uint8 mask) without its parts joined to ``zone`` (its pixels' rows and columns): the arm,
+    found by its base when the frame carries no joint angles — everything standing on the board that reaches the
+    base is the arm. Parts count as joined across gaps of up to ``ARM_GAP_PX`` (the depth loses the arm's thin
+    black parts, its fingers come apart from its wrist); a block that close to the arm goes with it."""
     joined = cv2.dilate(standing, ARM_GAP)
     count, labels = cv2.connectedComponents(joined, connectivity=8)
     if count <= 1:
         return standing
-    arm = np.unique(labels[(zone > 0) & (joined > 0)])
+    arm = np.unique(labels[zone])
     arm = arm[arm > 0]
     if not len(arm):
         return standing
