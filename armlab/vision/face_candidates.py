@@ -175,7 +175,7 @@ def patch_candidates(crop: Crop, config: DetectionConfig, maps: WorldMaps, princ
 def _split_by_color(core: np.ndarray, color_labels: np.ndarray, counts: np.ndarray) -> list[np.ndarray]:
     """The core, or its parts of different colours when two colours each hold a quarter of it (touching
     blocks of equal height); ``counts`` holds the core's pixels per colour class."""
-    several = np.flatnonzero(counts >= 0.25 * counts.sum())
+    several = np.flatnonzero((counts > 0) & (counts >= 0.25 * counts.sum()))
     if len(several) < 2:
         return [core]
     return [cv2.morphologyEx((core & (color_labels == index)).view(np.uint8), cv2.MORPH_OPEN, SQUARE_3) > 0

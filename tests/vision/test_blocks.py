@@ -144,6 +144,18 @@ def test_distractors_are_never_blocks_and_are_told_apart(calibration_for):
     assert sorted(d.kind for d in detections.distractors) == sorted(k for k, _ in kinds)
 
 
+def test_pieces_of_no_block_colour_are_distractors(calibration_for):
+    """A grey cube's pixels hold no colour class at all: it is still seen, as a piece of another colour."""
+    objects = [_cube(1, "gray", "large", -150.0, 250.0), _cube(2, "gray", "small", 150.0, 250.0),
+               _cube(3, "green", "small", 0.0, 320.0)]
+    frame, _ = simulated_frame(objects, camera_seed=21, **DEPTH_ERRORS)
+    detections = detect_blocks(frame, calibration_for(21))
+    assert [b.color for b in detections.blocks] == ["green"]
+    for cube in objects[:2]:
+        near = [d for d in detections.distractors if math.hypot(d.x - cube.x, d.y - cube.y) < 10.0]
+        assert [(d.kind, d.color) for d in near] == [("other", "other")], near
+
+
 def test_pedestals_and_elevated_tags_are_not_blocks(calibration_for):
     tags, pedestals = elevated_tags()
     objects = [*pedestals, _cube(1, "orange", "large", 100.0, 250.0)]

@@ -69,8 +69,8 @@ COLOR_BGR = {
     "gray": (150, 150, 150),
 }
 """Block albedos (BGR): the real blocks' top faces as the lab's cameras see them (the median over labelled real
-frames, white-balanced to a grey board of 120), divided by the renderer's light on a top face (0.91)."""
-"""Nominal albedo (uint8 B, G, R) of painted wooden blocks per colour; ``gray`` is the pedestals'."""
+frames, white-balanced to a grey board of 120), divided by the renderer's light on a top face (0.91); ``gray`` is
+the pedestals'."""
 LARGE_MM = 38.0
 SMALL_MM = 25.0
 KINDS = ("cube", "cylinder", "triangle", "arch", "semicircle", "pedestal")
