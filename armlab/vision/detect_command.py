@@ -48,14 +48,20 @@ def run_detect(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_detect_parser(subparsers) -> argparse.ArgumentParser:
-    """Add the ``detect`` subcommand to an ``argparse`` subparsers object."""
-    parser = subparsers.add_parser("detect", help="blocks and distractors in a saved frame folder (world mm)")
-    parser.add_argument("frame_dir", help="frame folder (color.png, depth.png, camera.json, joints.json)")
+def add_detection_options(parser: argparse.ArgumentParser) -> None:
+    """The options of a command that detects blocks in a frame folder: ``--calibration``, ``--colors``,
+    ``--board``."""
     parser.add_argument("--calibration", help="calibration record (default: calibrate from the frame's tags)")
     parser.add_argument("--colors", help="colour table JSON (default: the shipped resources/colors.json)")
     parser.add_argument("--board", metavar="NAME_OR_FILE",
                         help="board layout: a name in resources/boards or a layout JSON file (default rob550)")
+
+
+def add_detect_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``detect`` subcommand to an ``argparse`` subparsers object."""
+    parser = subparsers.add_parser("detect", help="blocks and distractors in a saved frame folder (world mm)")
+    parser.add_argument("frame_dir", help="frame folder (color.png, depth.png, camera.json, joints.json)")
+    add_detection_options(parser)
     parser.add_argument("--image", metavar="PNG", help="also write the frame with the detections drawn")
     parser.set_defaults(handler=run_detect)
     return parser

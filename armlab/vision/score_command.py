@@ -14,6 +14,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from armlab.vision.detect_command import add_detection_options, calibration_for
+
 
 @dataclass(frozen=True)
 class FrameResult:
@@ -31,7 +33,6 @@ def score_folder(frame_dir, calibration_path: str | None = None, colors_path: st
     from armlab.board import DEFAULT_BOARD, load_board
     from armlab.hardware.frame_folder import load_frame
     from armlab.vision.blocks import DetectionConfig, detect_blocks
-    from armlab.vision.calibration import calibrate, load_calibration
     from armlab.vision.colors import load_colors
     from armlab.vision.label_scoring import score_frame
     from armlab.vision.truth import load_truth
@@ -39,7 +40,7 @@ def score_folder(frame_dir, calibration_path: str | None = None, colors_path: st
     frame = load_frame(frame_dir)
     truth = load_truth(frame_dir)
     board = load_board(board_name) if board_name else DEFAULT_BOARD
-    calibration = load_calibration(calibration_path) if calibration_path else calibrate(frame, board)
+    calibration = calibration_for(frame, calibration_path, board)
     detections = detect_blocks(frame, calibration, DetectionConfig(colors=load_colors(colors_path), board=board))
     return FrameResult(calibration, detections, score_frame(detections, calibration, truth, Path(frame_dir).name))
 
@@ -64,8 +65,6 @@ def add_score_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``score`` subcommand to an ``argparse`` subparsers object."""
     parser = subparsers.add_parser("score", help="block detection on a labelled frame folder against its truth.json")
     parser.add_argument("frame_dir", help="frame folder with truth.json (see armlab label)")
-    parser.add_argument("--calibration", help="calibration record (default: calibrate from the frame's tags)")
-    parser.add_argument("--colors", help="colour table JSON (default: the shipped resources/colors.json)")
-    parser.add_argument("--board", help="board layout: a name in resources/boards or a JSON file (default rob550)")
+    add_detection_options(parser)
     parser.set_defaults(handler=run_score)
     return parser

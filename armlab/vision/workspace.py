@@ -31,9 +31,10 @@ BASE_MARGIN_MM = 10.0
 """How much the base's solids are grown to make the zone that identifies the arm."""
 _BASE_KEY = BoardLayout(tags=(), name="arm base", extent_x=(0.0, 0.0), extent_y=(0.0, 0.0))
 CACHE_SIZE = 8
-_WINDOW_CACHE: dict[bytes, list] = {}
 _BOARD_CACHE: OrderedDict[bytes, np.ndarray] = OrderedDict()
-_PIXELS_CACHE: OrderedDict[bytes, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+_BASE_CACHE: OrderedDict[bytes, np.ndarray] = OrderedDict()
+_BASE_PIXELS_CACHE: OrderedDict[bytes, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+_WINDOW_CACHE: OrderedDict[bytes, list] = OrderedDict()
 _LOCK = threading.Lock()
 
 
@@ -42,13 +43,30 @@ def _board_key(cal: Calibration, board: BoardLayout, height_mm: float) -> bytes:
                            [*board.extent_x, *board.extent_y, cal.width, cal.height, height_mm]]).tobytes()
 
 
+def _cached(cache: OrderedDict, key: bytes, make):
+    """The value kept in ``cache`` under ``key``, made by ``make()`` (outside the lock) and kept when missing; the
+    oldest entries beyond ``CACHE_SIZE`` are dropped."""
+    with _LOCK:
+        value = cache.get(key)
+    if value is None:
+        value = make()
+        with _LOCK:
+            cache[key] = value
+            while len(cache) > CACHE_SIZE:
+                cache.popitem(last=False)
+    return value
+
+
+def _read_only(mask: np.ndarray) -> np.ndarray:
+    mask.setflags(write=False)
+    return mask
+
+
 def board_mask(cal: Calibration, board: BoardLayout, height_mm: float = MAX_HEIGHT_MM) -> np.ndarray:
     """Pixels where something standing on the board rectangle, up to ``height_mm`` tall, can appear (the board
     at z = 0 and at z = ``height_mm``, projected; read-only, cached per calibration and board extents)."""
-    key = _board_key(cal, board, height_mm)
-    with _LOCK:
-        mask = _BOARD_CACHE.get(key)
-    if mask is None:
+
+    def make():
         (x0, x1), (y0, y1) = board.extent_x, board.extent_y
         edge = np.linspace(0.0, 1.0, 21)[:-1]
         outline = np.vstack([np.column_stack([x0 + (x1 - x0) * edge, np.full(edge.size, y0)]),
@@ -59,38 +77,40 @@ def board_mask(cal: Calibration, board: BoardLayout, height_mm: float = MAX_HEIG
         for z in (0.0, height_mm):
             pixels = cal.world_to_pixel(np.column_stack([outline, np.full(len(outline), z)]))
             cv2.fillPoly(mask, [np.round(pixels).astype(np.int32)], 255)
-        mask.setflags(write=False)
-        with _LOCK:
-            _BOARD_CACHE[key] = mask
-            while len(_BOARD_CACHE) > CACHE_SIZE:
-                _BOARD_CACHE.popitem(last=False)
-    return mask
+        return _read_only(mask)
+
+    return _cached(_BOARD_CACHE, _board_key(cal, board, height_mm), make)
 
 
 def base_zone(cal: Calibration, margin_mm: float = BASE_MARGIN_MM) -> np.ndarray:
     """Pixels where the arm's base and shoulder turret can appear, whatever its joint angles (uint8 255/0,
     read-only, cached per calibration): the part of the arm that is always at the same place."""
-    key = _board_key(cal, _BASE_KEY, margin_mm)
-    with _LOCK:
-        mask = _BOARD_CACHE.get(key)
-    if mask is None:
+
+    def make():
         mask = np.zeros((cal.height, cal.width), np.uint8)
         for solid in arm_solids(np.zeros(5), 30.0)[:2]:
             pixels = np.round(cal.world_to_pixel(solid_points(solid, margin_mm))).astype(np.int32)
             cv2.fillConvexPoly(mask, cv2.convexHull(pixels), 255)
-        mask.setflags(write=False)
-        with _LOCK:
-            _BOARD_CACHE[key] = mask
-    return mask
+        return _read_only(mask)
+
+    return _cached(_BASE_CACHE, _board_key(cal, _BASE_KEY, margin_mm), make)
+
+
+def base_pixels(cal: Calibration, step: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """The (rows, columns) of the ``base_zone`` in an image subsampled by ``step`` (read-only, cached per
+    calibration)."""
+
+    def make():
+        return tuple(_read_only(index) for index in np.nonzero(base_zone(cal)[::step, ::step]))
+
+    return _cached(_BASE_PIXELS_CACHE, _board_key(cal, _BASE_KEY, float(step)), make)
 
 
 def fixture_windows(cal: Calibration, board: BoardLayout, step: int = 1) -> list[tuple[object, tuple[slice, slice]]]:
     """Each of the board's fixtures with the image window (rows, columns, in pixels of an image subsampled by
     ``step``) its box projects into: where a pixel can show it (cached per calibration and board)."""
-    key = _board_key(cal, board, float(step)) + repr(board.fixtures).encode()
-    with _LOCK:
-        windows = _WINDOW_CACHE.get(key)
-    if windows is None:
+
+    def make():
         windows = []
         for fixture in board.fixtures:
             corners = [(x, y, z) for x in fixture.x for y in fixture.y for z in (0.0, fixture.top_mm)]
@@ -98,26 +118,9 @@ def fixture_windows(cal: Calibration, board: BoardLayout, step: int = 1) -> list
             rows = slice(max(y - 1, 0), max(y + h + 1, 0))
             cols = slice(max(x - 1, 0), max(x + w + 1, 0))
             windows.append((fixture, (rows, cols)))
-        with _LOCK:
-            _WINDOW_CACHE[key] = windows
-    return windows
+        return windows
 
-
-def base_pixels(cal: Calibration, step: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """The (rows, columns) of the ``base_zone`` in an image subsampled by ``step`` (read-only, cached per
-    calibration)."""
-    key = _board_key(cal, _BASE_KEY, float(step))
-    with _LOCK:
-        pixels = _PIXELS_CACHE.get(key)
-    if pixels is None:
-        pixels = np.nonzero(base_zone(cal)[::step, ::step])
-        for index in pixels:
-            index.setflags(write=False)
-        with _LOCK:
-            _PIXELS_CACHE[key] = pixels
-            while len(_PIXELS_CACHE) > CACHE_SIZE:
-                _PIXELS_CACHE.popitem(last=False)
-    return pixels
+    return _cached(_WINDOW_CACHE, _board_key(cal, board, float(step)) + repr(board.fixtures).encode(), make)
 
 
 def without_arm(standing: np.ndarray, zone: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
