@@ -58,6 +58,7 @@ def _cached(cache: OrderedDict, key: bytes, make):
 
 
 def _read_only(mask: np.ndarray) -> np.ndarray:
+    """``mask`` made read-only (a cached array is shared by every caller)."""
     mask.setflags(write=False)
     return mask
 
