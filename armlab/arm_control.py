@@ -8,8 +8,8 @@ once from the calling thread (the driver's e-stop takes the bus ahead of routine
 from __future__ import annotations
 
 import logging
-import queue
 import threading
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -20,21 +20,23 @@ log = logging.getLogger(__name__)
 
 @dataclass
 class Command:
-    """One queued arm command: its name, and once run, ``done`` with ``error`` (a message) or ``result``."""
+    """One queued arm command: its name, and once run, ``done`` with ``error`` (a message) or ``result``;
+    ``_event`` (an event of the arm's clock; a real-time one by default) is set when it is done."""
 
     name: str
     action: Callable[[], object]
     done: bool = False
     error: str = ""
     result: object = None
-    _event: threading.Event = field(default_factory=threading.Event, repr=False)
+    _event: object = field(default_factory=threading.Event, repr=False)
 
     @property
     def ok(self) -> bool:
         return self.done and not self.error
 
     def wait(self, timeout: float | None = None) -> bool:
-        """Block until the command has run (for headless tools and tests; the GUI polls ``done``)."""
+        """Block until the command has run, ``timeout`` in clock seconds (for headless tools and tests; the GUI
+        polls ``done``)."""
         return self._event.wait(timeout)
 
     def _finish(self, error: str = "", result=None) -> None:
@@ -47,15 +49,22 @@ class ArmControl:
 
     def __init__(self, arm):
         self.arm = arm
-        self._queue: queue.Queue[Command | None] = queue.Queue()
-        self._thread = threading.Thread(target=self._run, name="arm-control", daemon=True)
+        self._clock = arm.clock
+        self._queue: deque[Command | None] = deque()
+        self._queued = self._clock.condition()
+        self._thread = self._clock.thread(self._run, "arm-control")
         self._thread.start()
 
     def submit(self, name: str, action: Callable[[], object]) -> Command:
         """Queue ``action`` (a call on the arm); returns its Command at once."""
-        command = Command(name, action)
-        self._queue.put(command)
+        command = Command(name, action, _event=self._clock.event())
+        self._put(command)
         return command
+
+    def _put(self, item: Command | None) -> None:
+        with self._queued:
+            self._queue.append(item)
+            self._queued.notify()
 
     def move(self, q, moving_time: float, accel_time: float) -> Command:
         return self.submit("move", lambda: self.arm.set_positions(q, moving_time, accel_time))
@@ -82,23 +91,24 @@ class ArmControl:
 
     def close(self) -> None:
         """Stop the worker after the commands already queued."""
-        self._queue.put(None)
+        self._put(None)
         self._thread.join(timeout=5.0)
 
     def _drain(self, reason: str) -> None:
-        while True:
-            try:
-                command = self._queue.get_nowait()
-            except queue.Empty:
-                return
-            if command is None:
-                self._queue.put(None)
-                return
+        with self._queued:
+            dropped = [command for command in self._queue if command is not None]
+            stopping = None in self._queue
+            self._queue.clear()
+            if stopping:
+                self._queue.append(None)
+        for command in dropped:
             command._finish(error=reason)
 
     def _run(self) -> None:
         while True:
-            command = self._queue.get()
+            with self._queued:
+                self._queued.wait_for(lambda: bool(self._queue))
+                command = self._queue.popleft()
             if command is None:
                 return
             try:

@@ -1,29 +1,58 @@
-"""Clocks: everything in the station that waits or measures time takes one, so simulations can run faster.
+"""Clocks: everything in the station that waits, measures time or runs a thread of its own takes one.
 
-``WallClock`` is real time. ``ScaledClock`` runs ``speed`` times faster than real time and is what the simulated
-workcell, tests and benchmarks share, so the virtual servos, the world and the camera agree on the time.
-Times are in seconds.
+``WallClock`` is real time with the standard threads and locks: what a real arm and camera run on. The built-in
+workcell runs on a ``sim_clock.SimClock``, whose time moves only when every simulated thread waits, so the same
+code gives the same run on any computer. Code that is to run on both waits only through its clock: ``sleep``,
+``wait_readable``, and the clock's ``condition``, ``lock``, ``event``, ``thread`` and ``executor``. Times are in
+seconds of the clock.
 """
 
 from __future__ import annotations
 
+import select
 import threading
 import time
+from collections.abc import Callable, Iterable
+from concurrent.futures import Executor, ThreadPoolExecutor
 from typing import Protocol
 
 
 class Clock(Protocol):
-    """Something that tells the time (s) and can wait."""
+    """Something that tells the time (s), can wait, and makes the threads and locks that wait on it;
+    ``simulated`` is True for the simulated workcell's clock."""
+
+    simulated: bool
 
     def now(self) -> float: ...
 
     def sleep(self, seconds: float) -> None: ...
 
+    def wait_readable(self, fds: Iterable[int], timeout: float | None = None) -> list[int]: ...
+
+    def thread(self, target: Callable[[], object], name: str): ...
+
+    def condition(self): ...
+
+    def lock(self): ...
+
+    def event(self): ...
+
+    def executor(self, workers: int, name: str) -> Executor: ...
+
+    def link_pty(self, master: int, slave: int) -> None: ...
+
+    def unlink_pty(self, master: int) -> None: ...
+
+    def sent(self, fd: int, count: int) -> None: ...
+
+    def received(self, fd: int, count: int) -> None: ...
+
 
 class WallClock:
-    """Real time: ``time.monotonic`` and ``time.sleep``."""
+    """Real time: ``time.monotonic``, ``time.sleep``, ``select`` and the ``threading`` primitives."""
 
     speed = 1.0
+    simulated = False
 
     def now(self) -> float:
         return time.monotonic()
@@ -32,39 +61,32 @@ class WallClock:
         if seconds > 0:
             time.sleep(seconds)
 
+    def wait_readable(self, fds: Iterable[int], timeout: float | None = None) -> list[int]:
+        return select.select(list(fds), [], [], None if timeout is None else max(timeout, 0.0))[0]
 
-class ScaledClock:
-    """Virtual time that runs ``speed`` times faster than real time (thread-safe).
+    def thread(self, target: Callable[[], object], name: str) -> threading.Thread:
+        return threading.Thread(target=target, name=name, daemon=True)
 
-    ``now()`` starts at 0. ``sleep(s)`` waits s virtual seconds, that is s / speed real seconds.
-    """
+    def condition(self) -> threading.Condition:
+        return threading.Condition()
 
-    def __init__(self, speed: float = 1.0):
-        if speed <= 0:
-            raise ValueError(f"clock speed must be positive, got {speed}")
-        self._lock = threading.Lock()
-        self._speed = float(speed)
-        self._origin_real = time.monotonic()
-        self._origin_virtual = 0.0
+    def lock(self) -> threading.Lock:
+        return threading.Lock()
 
-    @property
-    def speed(self) -> float:
-        return self._speed
+    def event(self) -> threading.Event:
+        return threading.Event()
 
-    def set_speed(self, speed: float) -> None:
-        """Change the speed factor from now on; virtual time stays continuous."""
-        if speed <= 0:
-            raise ValueError(f"clock speed must be positive, got {speed}")
-        with self._lock:
-            real = time.monotonic()
-            self._origin_virtual += (real - self._origin_real) * self._speed
-            self._origin_real = real
-            self._speed = float(speed)
+    def executor(self, workers: int, name: str) -> ThreadPoolExecutor:
+        return ThreadPoolExecutor(workers, thread_name_prefix=name)
 
-    def now(self) -> float:
-        with self._lock:
-            return self._origin_virtual + (time.monotonic() - self._origin_real) * self._speed
+    def link_pty(self, master: int, slave: int) -> None:
+        """Bytes through a pty need no accounting in real time."""
 
-    def sleep(self, seconds: float) -> None:
-        if seconds > 0:
-            time.sleep(seconds / self._speed)
+    def unlink_pty(self, master: int) -> None:
+        """See ``link_pty``."""
+
+    def sent(self, fd: int, count: int) -> None:
+        """See ``link_pty``."""
+
+    def received(self, fd: int, count: int) -> None:
+        """See ``link_pty``."""

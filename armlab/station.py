@@ -9,13 +9,13 @@ opens a U2D2 port and a RealSense (or a recording).
 from __future__ import annotations
 
 import logging
-from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, field
+from concurrent.futures import Executor, Future
+from dataclasses import dataclass
 from pathlib import Path
 
 from armlab.arm_control import ArmControl
 from armlab.board import DEFAULT_BOARD, BoardLayout, board_to_dict, load_board
-from armlab.clock import Clock, ScaledClock, WallClock
+from armlab.clock import Clock, WallClock
 from armlab.errors import ArmLabError
 from armlab.files import write_json_atomic
 from armlab.hardware.arm import RX200
@@ -45,7 +45,12 @@ class Station:
     calibration: Calibration | None = None
     calibration_note: str = ""
     board: BoardLayout = DEFAULT_BOARD
-    jobs: ThreadPoolExecutor = field(default_factory=lambda: ThreadPoolExecutor(2, thread_name_prefix="job"))
+    jobs: Executor | None = None
+    """Two workers for slow work, made on the station's clock when the station is assembled."""
+
+    def __post_init__(self):
+        if self.jobs is None:
+            self.jobs = self.clock.executor(2, "job")
 
     @property
     def simulated(self) -> bool:
@@ -92,6 +97,7 @@ class Station:
                 log.exception("stopping %s", part)
         if self.workcell is not None:
             self.workcell.stop()
+            self.clock.close()
 
 
 def choose_board(data_dir, name_or_path: str | None = None) -> tuple[BoardLayout, str]:
@@ -120,13 +126,15 @@ def _assemble(clock, arm, camera, data_dir, workcell=None, board: BoardLayout = 
     return station
 
 
-def build_simulated_station(data_dir, scene=(), seed: int = 0, speed: float = 1.0, imperfections=None,
+def build_simulated_station(data_dir, scene=(), seed: int = 0, pace: float | None = None, imperfections=None,
                             camera_options: dict | None = None, board: BoardLayout = DEFAULT_BOARD) -> Station:
-    """A station on the built-in workcell holding ``scene`` (SimObjects); its clock runs ``speed`` × real time."""
+    """A station on the built-in workcell holding ``scene`` (SimObjects), on a ``SimClock`` made here (the calling
+    thread takes part in it): at most ``pace`` simulated seconds per real second, or as fast as it goes (None)."""
     from armlab.hardware.sim.camera import SimCamera
     from armlab.hardware.sim.workcell import Workcell
+    from armlab.sim_clock import SimClock
 
-    clock = ScaledClock(speed)
+    clock = SimClock(pace)
     workcell = Workcell(clock=clock, scene=scene, imperfections=imperfections, seed=seed).start()
     try:
         arm = RX200(workcell.port_name, clock).start()

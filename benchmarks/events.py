@@ -3,19 +3,21 @@
 Prints, per event and level: runs fully successful (full points inside the time limit, and inside the target
 time where one is set), mean score out of the maximum, mean and worst time (simulated s), and for To the sky
 the mean tower beside the arm's kinematic limit (from the IK). Every run that is not fully successful is printed
-with its seed and status. Exits non-zero when a run is not fully successful.
+with its seed and status. Exits non-zero when a run is not fully successful. ``--busy N`` keeps N processes
+spinning on the CPU beside the runs: simulated time makes the results the same, only slower to come.
 
-    python benchmarks/events.py [--seeds 20] [--events pick_n_sort,line_em_up] [--speed 10]
+    python benchmarks/events.py [--seeds 20] [--events pick_n_sort,line_em_up] [--levels 1,2] [--busy 2]
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
 import sys
 import time
 
-from armlab.tasks.event_command import DEFAULT_SPEED, run_event
+from armlab.tasks.event_command import run_event
 from armlab.tasks.events import EVENTS, tower_limit
 
 TARGET_S = {("pick_n_sort", 3): 90.0}
@@ -34,8 +36,18 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", type=int, default=20, help="seeds 0 … N−1 per level (default 20)")
     parser.add_argument("--events", default=",".join(EVENTS), help="comma-separated event names (default all)")
     parser.add_argument("--levels", default="1,2,3", help="comma-separated levels (default all)")
-    parser.add_argument("--speed", type=float, default=DEFAULT_SPEED, help="clock speed × real time")
+    parser.add_argument("--busy", type=int, default=0, help="CPU-bound processes to run beside (default 0)")
     args = parser.parse_args(argv)
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(args.busy)]
+    try:
+        return _run(args)
+    finally:
+        for hog in hogs:
+            hog.kill()
+            hog.wait()
+
+
+def _run(args) -> int:
     names = [n.strip() for n in args.events.split(",") if n.strip()]
     levels = {int(v) for v in args.levels.split(",")}
     print(f"To the sky: the arm's kinematic limit is a tower of {tower_limit()} large blocks (class record 20)")
@@ -49,7 +61,7 @@ def main(argv=None) -> int:
                 continue
             results, began = [], time.perf_counter()
             for seed in range(args.seeds):
-                result = run_event(name, level, seed, args.speed)
+                result = run_event(name, level, seed)
                 results.append(result)
                 if not _full(result):
                     print(f"    seed {seed}: {result['score']}/{result['max_score']} in {result['time_s']} s "

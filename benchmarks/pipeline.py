@@ -171,7 +171,7 @@ class BusyMeter:
 
 
 def live_run(app: QApplication, frames: list[Frame], cal, seconds: float) -> dict:
-    station = build_simulated_station(tempfile.mkdtemp(prefix="armlab-bench-"), scene=(), speed=1.0)
+    station = build_simulated_station(tempfile.mkdtemp(prefix="armlab-bench-"), scene=(), pace=1.0)
     station.camera.stop()
     camera = ReplayCamera(frames)
     station.camera, station.calibration = camera, cal

@@ -82,6 +82,9 @@ class MainWindow(QMainWindow):
 
     def __init__(self, station, start_note: str = ""):
         super().__init__()
+        leave = getattr(station.clock, "leave", None)
+        if leave is not None:
+            leave()  # the GUI thread drives the simulation from its timer; it must not hold simulated time back
         self.station = station
         self.machine = station.machine
         self.watch = Watch()

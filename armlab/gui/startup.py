@@ -84,7 +84,7 @@ def build_station(plan: Plan, data_dir: Path, scene: str, seed: int, board: str 
         objects = make_scene(name, level, seed)
     except ValueError as error:
         raise ArmLabError(f"--scene: {error}") from None
-    return build_simulated_station(data_dir, scene=objects, seed=seed, board=layout)
+    return build_simulated_station(data_dir, scene=objects, seed=seed, pace=1.0, board=layout)
 
 
 def default_data_dir() -> Path:

@@ -214,7 +214,7 @@ class RX200:
         retries: int = 2,
     ):
         self.clock = clock or WallClock()
-        self.bus = DynamixelBus(port_name, names=SERVO_NAMES, retries=retries, latency_ms=latency_ms)
+        self.bus = DynamixelBus(port_name, names=SERVO_NAMES, retries=retries, latency_ms=latency_ms, clock=self.clock)
         self.state_period = 1.0 / state_rate_hz
         self.health_period = 1.0 / health_rate_hz
         self.servos: dict[int, PingInfo] = {}
@@ -229,11 +229,11 @@ class RX200:
         self._estopped = False
         self._gripper: _GripperMotion | None = None
         self._gripper_status = "idle"
-        self._command_lock = threading.Lock()
-        self._gripper_lock = threading.Lock()
+        self._command_lock = self.clock.lock()
+        self._gripper_lock = self.clock.lock()
         """Held while deciding on and writing the gripper's PWM (commands and the state thread's stops)."""
         self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._thread = None
 
     # --- life cycle -----------------------------------------------------------------------------------------
 
@@ -246,7 +246,7 @@ class RX200:
             self.bus.close()
             raise
         self._stop.clear()
-        self._thread = threading.Thread(target=self._run, name="rx200-state", daemon=True)
+        self._thread = self.clock.thread(self._run, "rx200-state")
         self._thread.start()
         return self
 
@@ -379,6 +379,8 @@ class RX200:
             return "; ".join(str(self.bus.hardware_error(sid, bits)) for sid, bits in self.hardware_errors.items())
         if self._counters.missing:
             names = ", ".join(self.bus.label(sid) for sid in self._counters.missing)
+            if self.bus.simulated:
+                return f"{names} not answering (in simulation: a fault of the simulated chain, no cable to check)"
             return f"{names} not answering — check its power and daisy-chain cable"
         if self._estopped:
             return "e-stopped: torque is off; turn torque on to resume"

@@ -11,6 +11,7 @@ import os
 
 from serial.tools import list_ports
 
+from armlab.clock import Clock
 from armlab.hardware.arm import ALL_IDS, SERVO_NAMES
 from armlab.hardware.checks import Check
 from armlab.hardware.dynamixel import DynamixelBus, ServoError, hardware_error_names, usb_latency_ms
@@ -40,8 +41,9 @@ def find_u2d2() -> list[str]:
     return sorted(p.device for p in list_ports.comports() if (p.vid, p.pid) == (U2D2_VID, U2D2_PID))
 
 
-def run_arm_checks(port: str | None = None) -> list[Check]:
-    """Adapter, permission, latency and per-servo checks; ``port`` None finds the U2D2 by USB ID."""
+def run_arm_checks(port: str | None = None, clock: Clock | None = None) -> list[Check]:
+    """Adapter, permission, latency and per-servo checks; ``port`` None finds the U2D2 by USB ID. ``clock`` is the
+    bus's (real time unless the servos on the port run on another clock, like the virtual chain's)."""
     checks: list[Check] = []
     if port is None:
         port = _find_port(checks)
@@ -55,7 +57,7 @@ def run_arm_checks(port: str | None = None) -> list[Check]:
     checks.append(_permission_check(port))
     checks.append(_latency_check(port))
     if checks[-2].ok:
-        checks.extend(_servo_checks(port))
+        checks.extend(_servo_checks(port, clock))
     return checks
 
 
@@ -106,8 +108,8 @@ def _latency_check(port: str) -> Check:
     )
 
 
-def _servo_checks(port: str) -> list[Check]:
-    bus = DynamixelBus(port, names=SERVO_NAMES)
+def _servo_checks(port: str, clock: Clock | None) -> list[Check]:
+    bus = DynamixelBus(port, names=SERVO_NAMES, clock=clock)
     try:
         bus.open()
     except ServoError as exc:

@@ -18,7 +18,6 @@ the one transaction in flight, never behind a queue of routine reads.
 from __future__ import annotations
 
 import os
-import select
 import termios
 import threading
 from collections.abc import Callable, Mapping, Sequence
@@ -27,6 +26,7 @@ from dataclasses import dataclass
 
 import dynamixel_sdk as sdk
 
+from armlab.clock import Clock, WallClock
 from armlab.errors import HardwareError
 from armlab.hardware.control_table import (
     ALERT_BIT,
@@ -125,11 +125,11 @@ class _BusLock:
     """Mutual exclusion for bus transactions with an urgent lane, re-entrant for the thread holding it.
 
     A normal holder waits while an urgent one is waiting, so an urgent caller gets the bus as soon as the
-    transaction in flight ends.
+    transaction in flight ends. Waits go through ``clock``.
     """
 
-    def __init__(self):
-        self._cond = threading.Condition()
+    def __init__(self, clock: Clock):
+        self._cond = clock.condition()
         self._owner: int | None = None
         self._depth = 0
         self._urgent_waiting = 0
@@ -159,40 +159,60 @@ class _BusLock:
                     self._cond.notify_all()
 
 
-class _PortHandler(sdk.PortHandler):
-    """The SDK port, waiting for reply bytes in ``select`` instead of spinning, with a configurable latency.
+class ClockedPortHandler(sdk.PortHandler):
+    """The SDK port on the bus's clock: waiting for reply bytes through the clock instead of spinning, timing
+    replies in clock time, with a configurable latency.
 
     The SDK sizes its reply timeouts as bytes·tx_time + 2·latency + 2 ms with a fixed 16 ms latency; here the
-    latency is the adapter's real latency timer when known (1 ms with the udev rule).
+    latency is the adapter's real latency timer when known (1 ms with the udev rule). Every byte written, read
+    or discarded is told to the clock (the simulated clock follows the bytes through the virtual chain's pty).
     """
 
-    def __init__(self, port_name: str, latency_ms: float):
+    def __init__(self, port_name: str, latency_ms: float, clock: Clock):
         super().__init__(port_name)
         self.latency_ms = latency_ms
         self.last_timeout_ms = 0.0
+        self.clock = clock
+
+    def getCurrentTime(self):  # noqa: N802 (SDK name)
+        return self.clock.now() * 1000.0
 
     def setPacketTimeout(self, packet_length):  # noqa: N802 (SDK name)
         self.packet_start_time = self.getCurrentTime()
         self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_ms + 2.0
         self.last_timeout_ms = self.packet_timeout
 
+    def writePort(self, packet):  # noqa: N802 (SDK name)
+        written = self.ser.write(packet)
+        self.clock.sent(self.ser.fileno(), written or 0)
+        return written
+
     def readPort(self, length):  # noqa: N802 (SDK name)
         if self.ser.in_waiting == 0:
             remaining_ms = self.packet_timeout - self.getTimeSinceStart()
-            if remaining_ms > 0:
-                select.select([self.ser.fileno()], [], [], remaining_ms / 1000.0)
-        return self.ser.read(length)
+            if remaining_ms > 0:  # a microsecond past the timeout, so that the SDK sees it over when woken
+                self.clock.wait_readable([self.ser.fileno()], remaining_ms / 1000.0 + 1e-6)
+        data = self.ser.read(length)
+        self.clock.received(self.ser.fileno(), len(data))
+        return data
+
+    def clearPort(self):  # noqa: N802 (SDK name)
+        self.discard_input()
+
+    def discard_input(self) -> None:
+        """Throw away what has arrived and not been read."""
+        self.clock.received(self.ser.fileno(), self.ser.in_waiting)
+        self.ser.reset_input_buffer()
 
     def drain(self, quiet_ms: float) -> None:
         """Wait until the line has been quiet for ``quiet_ms`` (late replies have arrived), then discard the input."""
         waited_ms = 0.0
         while waited_ms < DRAIN_MAX_MS:
-            ready, _, _ = select.select([self.ser.fileno()], [], [], quiet_ms / 1000.0)
-            if not ready:
+            if not self.clock.wait_readable([self.ser.fileno()], quiet_ms / 1000.0):
                 break
-            self.ser.reset_input_buffer()
+            self.discard_input()
             waited_ms += quiet_ms
-        self.ser.reset_input_buffer()
+        self.discard_input()
 
 
 def usb_latency_ms(port_name: str) -> float | None:
@@ -210,7 +230,8 @@ class DynamixelBus:
 
     ``names`` maps servo IDs to joint names for messages. ``retries`` is how many times a transient
     communication error is retried (so 1 + retries attempts). ``latency_ms`` is the adapter latency used to
-    size reply timeouts; None reads it from sysfs, falling back to the SDK's 16 ms.
+    size reply timeouts; None reads it from sysfs, falling back to the SDK's 16 ms. Replies are timed, and every
+    wait made, on ``clock`` (real time by default).
     """
 
     def __init__(
@@ -221,8 +242,10 @@ class DynamixelBus:
         names: Mapping[int, str] | None = None,
         retries: int = 2,
         latency_ms: float | None = None,
+        clock: Clock | None = None,
     ):
         self.port_name = port_name
+        self.clock = clock or WallClock()
         self.baudrate = baudrate
         self.names = dict(names or {})
         self.retries = retries
@@ -231,11 +254,11 @@ class DynamixelBus:
         """The adapter latency (ms) the reply timeouts of the open port are sized for."""
         self.models: dict[int, int] = {}
         self._packet = _PACKET
-        self._port: _PortHandler | None = None
+        self._port: ClockedPortHandler | None = None
         self._lost = False
         self._drain_ms = 0.0
         """After a failed transaction: how long (ms) the line must be quiet before the next request."""
-        self._lock = _BusLock()
+        self._lock = _BusLock(self.clock)
         self._sync_reads: dict[tuple, sdk.GroupSyncRead] = {}
 
     # --- port ---------------------------------------------------------------------------------------------
@@ -244,7 +267,7 @@ class DynamixelBus:
         """Open the port at the bus baud rate; raises ServoError naming the port and what to do."""
         latency = self.latency_ms if self.latency_ms is not None else usb_latency_ms(self.port_name)
         self.timeout_latency_ms = SDK_LATENCY_MS if latency is None else latency
-        port = _PortHandler(self.port_name, self.timeout_latency_ms)
+        port = ClockedPortHandler(self.port_name, self.timeout_latency_ms, self.clock)
         port.baudrate = self.baudrate  # openPort() opens at this rate (False if the SDK does not offer it)
         try:
             opened = port.openPort()
@@ -309,21 +332,29 @@ class DynamixelBus:
         joint = self.names.get(servo_id)
         return f"servo {servo_id} ({joint})" if joint else f"servo {servo_id}"
 
+    @property
+    def simulated(self) -> bool:
+        """True when the servos are the virtual chain's (on a simulated clock): there is no cable to check."""
+        return getattr(self.clock, "simulated", False)
+
     def _lost_error(self, exc: BaseException | None = None) -> PortLostError:
         self._lost = True
         detail = f" ({exc})" if exc else ""
+        advice = "the simulated chain's port was closed" if self.simulated else "check the U2D2 USB cable"
         return PortLostError(
-            f"serial port {self.port_name} lost — check the U2D2 USB cable, then reconnect{detail}.",
+            f"serial port {self.port_name} lost — {advice}, then reconnect{detail}.",
             comm_result=sdk.COMM_TX_FAIL,
         )
 
     def _comm_error(self, servo_id: int | None, action: str, result: int, ids: Sequence[int] = ()) -> ServoError:
         who = self.label(servo_id) if servo_id is not None else f"servos {list(ids)}"
-        advice = (
-            "check the servo's power and daisy-chain cable"
-            if servo_id is not None
-            else ("check power and the daisy-chain cables; a single read of each servo shows which one is missing")
-        )
+        if self.simulated:
+            advice = (f"in simulation: the simulated {'servo' if servo_id is not None else 'servos'} did not answer "
+                      "(a fault made in the simulated chain, or a fault of the simulator; there is no cable to check)")
+        elif servo_id is not None:
+            advice = "check the servo's power and daisy-chain cable"
+        else:
+            advice = "check power and the daisy-chain cables; a single read of each servo shows which one is missing"
         return ServoError(
             f"{who}: {action} failed after {1 + self.retries} attempts — {comm_result_text(result)}; {advice}.",
             servo_id=servo_id,

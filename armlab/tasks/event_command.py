@@ -1,5 +1,9 @@
-"""``armlab event NAME --level L --seed S [--speed X] [--headless]``: run a competition event on the simulated
-workcell and print JSON with the score, the maximum, the time in simulated seconds and any failure."""
+"""``armlab event NAME --level L --seed S [--headless]``: run a competition event on the simulated workcell and
+print JSON with the score, the maximum, the time in simulated seconds and any failure.
+
+Headless, the workcell's simulated time runs as fast as the computer goes and the run depends only on the event,
+level and seed: the same command gives the same result on any computer, however busy.
+"""
 
 from __future__ import annotations
 
@@ -9,23 +13,23 @@ import sys
 import tempfile
 
 from armlab.hardware.sim.scenes import make_scene
+from armlab.station import build_simulated_station
 from armlab.tasks.events import EVENTS, score
-from armlab.tasks.session import simulated_station, start_up
-
-DEFAULT_SPEED = 10.0
+from armlab.tasks.session import start_up
 
 
-def run_event(name: str, level: int, seed: int, speed: float = DEFAULT_SPEED, data_dir=None) -> dict:
+def run_event(name: str, level: int, seed: int, data_dir=None) -> dict:
     """Run one event headless on a fresh simulated workcell; returns the result document."""
     if name not in EVENTS:
         raise KeyError(f"unknown event {name!r}; choose one of {', '.join(EVENTS)}")
     event = EVENTS[name]
     with tempfile.TemporaryDirectory() as scratch:
-        station = simulated_station(data_dir or scratch, scene=make_scene(name, level, seed), seed=seed, speed=speed)
+        station = build_simulated_station(data_dir or scratch, scene=make_scene(name, level, seed), seed=seed)
         try:
             setup = station.machine.run("initialize", start_up(station), timeout=120.0)
             failure = "" if station.calibration is not None else setup
             elapsed = 0.0
+            status = ""
             if not failure:
                 start = station.clock.now()
                 status = station.machine.run(name, event.routine(station, level), timeout=event.time_limit_s * 1.5)
@@ -43,14 +47,10 @@ def run_event(name: str, level: int, seed: int, speed: float = DEFAULT_SPEED, da
 def _open_window(args) -> int | None:
     """Show the run in the station window if this installation has one; None when it has not."""
     try:
-        from armlab.gui import main_window
+        from armlab.gui import startup
     except ImportError as error:
         print(f"armlab: no station window ({error}); running headless", file=sys.stderr)
         return None
-    run_station = getattr(main_window, "run_station", None)
-    if run_station is not None:
-        return run_station(event=args.name, level=args.level, seed=args.seed, speed=args.speed)
-    from armlab.gui import startup
 
     print(f"armlab: the window opens on the {args.name} level {args.level} layout; press its event button",
           file=sys.stderr)
@@ -64,7 +64,7 @@ def _handle(args) -> int:
         status = _open_window(args)
         if status is not None:
             return status
-    document = run_event(args.name, args.level, args.seed, args.speed)
+    document = run_event(args.name, args.level, args.seed)
     json.dump(document, sys.stdout, indent=2)
     print()
     return 0 if not document["failure"] else 1
@@ -76,6 +76,5 @@ def add_event_parser(subparsers) -> None:
     parser.add_argument("name", choices=sorted(EVENTS))
     parser.add_argument("--level", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--speed", type=float, default=DEFAULT_SPEED, help="clock speed × real time")
     parser.add_argument("--headless", action="store_true", help="no window: print the result only")
     parser.set_defaults(handler=_handle)

@@ -4,14 +4,14 @@ import pytest
 
 from armlab.gui.main_window import MainWindow
 from armlab.hardware.sim.scenes import make_scene
-from armlab.tasks.session import simulated_station
+from armlab.station import build_simulated_station
 
 SPEED = 4.0
-"""The workcell clock runs this many times real time (camera and joint-state rates stay at real-time rates)."""
+"""The workcell's simulated time runs at most this many times real time."""
 
 
 def _window(qtbot, data_dir, speed):
-    station = simulated_station(data_dir, scene=make_scene("pick_n_sort", 1, 0), speed=speed)
+    station = build_simulated_station(data_dir, scene=make_scene("pick_n_sort", 1, 0), pace=speed)
     win = MainWindow(station)
     qtbot.addWidget(win)
     win.show()

@@ -1,23 +1,24 @@
-"""Fixtures for the servo bus and RX200 driver tests: the real dynamixel-sdk against the virtual servo chain.
+"""Fixtures for the servo bus and RX200 driver tests: the real dynamixel-sdk against the virtual servo chain,
+in simulated time (the test's thread takes part in it), so no outcome depends on how busy the machine is.
 
-Virtual time runs ``SPEED`` times faster than real time. Reply timeouts are sized for the SDK's default 16 ms
-adapter latency (about 35 ms): the virtual chain answers in well under a millisecond, but on a busy shared
-machine its thread can be kept waiting for tens of milliseconds.
+Reply timeouts are sized for the SDK's default 16 ms adapter latency (about 35 ms of simulated time); the virtual
+chain answers once request and reply have crossed the line (well under a millisecond).
 """
 
 import pytest
 
-from armlab.clock import ScaledClock
 from armlab.hardware.arm import RX200
 from armlab.hardware.sim.servos import rx200_chain
+from armlab.sim_clock import SimClock
 
-SPEED = 4.0
 LATENCY_MS = 16.0
 
 
 @pytest.fixture
 def clock():
-    return ScaledClock(SPEED)
+    clock = SimClock()
+    yield clock
+    clock.close()
 
 
 @pytest.fixture

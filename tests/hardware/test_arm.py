@@ -1,13 +1,11 @@
 """The RX200 driver through the real dynamixel-sdk against the virtual chain (virtual time, see conftest)."""
 
 import threading
-import time
 
 import numpy as np
 import pytest
 from conftest import LATENCY_MS
 
-from armlab.clock import ScaledClock
 from armlab.errors import HardwareError, UnreachableError
 from armlab.hardware.arm import ALL_IDS, ARM_IDS, RX200
 from armlab.hardware.dynamixel import PortLostError, ServoError
@@ -153,12 +151,12 @@ def test_estop_mid_move_stops_every_servo_within_50_ms(arm, chain, clock):
     arm.set_positions([0.8, -0.8, 0.8, 0.0, 0.8], 2.0, 0.3)
     clock.sleep(1.0)
     assert abs(arm.state.velocities[0]) > 0.3  # in flight
-    started = time.perf_counter()
+    started = clock.now()
     arm.estop()
-    wall = time.perf_counter() - started
+    took = clock.now() - started
     torque = {sid: chain.servo(sid).read(64, 1)[1][0] for sid in ALL_IDS}
     assert torque == {sid: 0 for sid in ALL_IDS}
-    assert wall < 0.050, f"e-stop took {wall * 1000:.1f} ms"
+    assert took < 0.050, f"e-stop took {took * 1000:.1f} ms"
     stopped = true_angles(chain)
     clock.sleep(0.5)
     np.testing.assert_allclose(true_angles(chain), stopped, atol=1e-9)
@@ -171,26 +169,30 @@ def test_estop_mid_move_stops_every_servo_within_50_ms(arm, chain, clock):
     assert move_and_time(arm, clock, np.array([0.0, -0.8, 0.8, 0.0, 0.0]), 2.0) == pytest.approx(2.0, rel=0.05)
 
 
-def test_estop_overtakes_a_busy_bus(arm, chain):
-    """Worst case: another thread hammers the bus with reads while the e-stop comes in."""
+def test_estop_overtakes_a_busy_bus(arm, chain, clock):
+    """Worst case: two more threads hammer the bus with reads while the e-stop comes in (simulated time; the
+    real-time figure is in benchmarks/bus.py)."""
     stop = threading.Event()
+    reads = []
 
     def hammer():
         while not stop.is_set():
             arm.bus.sync_read(ALL_IDS, 126, 12)
+            reads.append(clock.now())
 
-    threads = [threading.Thread(target=hammer) for _ in range(2)]
+    threads = [clock.thread(hammer, f"hammer-{i}") for i in range(2)]
     for thread in threads:
         thread.start()
-    time.sleep(0.05)
-    started = time.perf_counter()
+    clock.sleep(0.05)
+    started = clock.now()
     arm.estop()
-    wall = time.perf_counter() - started
+    took = clock.now() - started
     stop.set()
     for thread in threads:
         thread.join()
+    assert len(reads) > 20, "the bus was busy"
     assert all(chain.servo(sid).read(64, 1)[1][0] == 0 for sid in ALL_IDS)
-    assert wall < 0.050, f"e-stop took {wall * 1000:.1f} ms"
+    assert took < 0.050, f"e-stop took {took * 1000:.1f} ms"
 
 
 def test_torque_off_lets_the_arm_be_moved_by_hand(arm, chain, clock):
@@ -242,7 +244,7 @@ def test_unplugged_port_is_reported_and_reconnect_resumes(arm, chain, clock, wai
     arm.next_state()
     chain.unplug()
     assert wait_for(lambda: arm.bus.lost, timeout=1.0)
-    assert "lost — check the U2D2 USB cable" in arm.status
+    assert "lost — the simulated chain's port was closed" in arm.status
     stale = arm.state
     clock.sleep(0.2)
     assert arm.state is stale  # nothing fresh-looking while the port is gone
@@ -274,7 +276,7 @@ def test_gripper_stalls_on_a_block_and_reports_its_opening(arm, chain, clock, wa
     assert arm.gripper_opening_mm <= MIN_OPENING + 0.5 and not arm.grasp_confirmed(MIN_OPENING, MAX_OPENING)
 
 
-def test_faulty_bus_never_reports_a_wrong_position_and_keeps_95_percent_of_updates():
+def test_faulty_bus_never_reports_a_wrong_position_and_keeps_95_percent_of_updates(clock):
     """60 s of virtual time with 5 % of replies dropped or corrupted while the arm moves back and forth.
 
     Timeouts are sized for a 2 ms adapter latency here, so that lost replies cost little time. The data of a
@@ -282,7 +284,6 @@ def test_faulty_bus_never_reports_a_wrong_position_and_keeps_95_percent_of_updat
     within what the chain truly showed in that interval. At least 95 % of the read cycles must deliver a state
     (the absolute rate under faults depends on the machine: see benchmarks/bus.py --faults).
     """
-    clock = ScaledClock(4.0)
     with rx200_chain(clock) as chain, RX200(chain.port_name, clock, latency_ms=2.0) as arm:
         truth: list[tuple[float, float, np.ndarray]] = []  # (clock before, clock after, true angles)
         states: dict[int, object] = {}
@@ -295,9 +296,9 @@ def test_faulty_bus_never_reports_a_wrong_position_and_keeps_95_percent_of_updat
                 truth.append((before, clock.now(), angles))
                 state = arm.state
                 states[state.seq] = state
-                time.sleep(0.002)
+                clock.sleep(0.002)
 
-        sampler = threading.Thread(target=sample)
+        sampler = clock.thread(sample, "sampler")
         arm.next_state()
         chain.set_reply_faults(drop=0.025, corrupt=0.025, seed=7)
         first = arm.stats()

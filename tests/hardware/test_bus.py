@@ -4,6 +4,7 @@ import dynamixel_sdk as sdk
 import pytest
 from conftest import LATENCY_MS
 
+from armlab.clock import WallClock
 from armlab.hardware.arm import SERVO_NAMES
 from armlab.hardware.control_table import XL430_W250, XM430_W350
 from armlab.hardware.dynamixel import DynamixelBus, PortLostError, ServoError
@@ -11,8 +12,8 @@ from armlab.hardware.sim.servos import RX200_MODELS, rx200_chain
 
 
 @pytest.fixture
-def bus(chain):
-    with DynamixelBus(chain.port_name, names=SERVO_NAMES, latency_ms=LATENCY_MS) as open_bus:
+def bus(chain, clock):
+    with DynamixelBus(chain.port_name, names=SERVO_NAMES, latency_ms=LATENCY_MS, clock=clock) as open_bus:
         yield open_bus
 
 
@@ -31,7 +32,7 @@ def test_ping_reads_model_and_firmware_of_every_servo(bus):
 
 
 def test_model_is_read_by_ping_never_assumed(clock):
-    with rx200_chain(clock, models={5: XM430_W350}) as chain, DynamixelBus(chain.port_name) as bus:
+    with rx200_chain(clock, models={5: XM430_W350}) as chain, DynamixelBus(chain.port_name, clock=clock) as bus:
         assert bus.ping(5).model == XM430_W350
         assert "Present_Current" in bus.sync_read([5], 126, 12)[5]
 
@@ -91,8 +92,8 @@ def test_sync_write_goal_pwm_and_positions(bus):
     assert (bus.read(1, "Goal_Position"), bus.read(6, "Goal_Position")) == (2100, 1990)
 
 
-def test_faulty_replies_are_retried_and_never_decoded_wrong(chain):
-    bus = DynamixelBus(chain.port_name, latency_ms=2.0).open()  # short timeouts: lost replies cost little
+def test_faulty_replies_are_retried_and_never_decoded_wrong(chain, clock):
+    bus = DynamixelBus(chain.port_name, latency_ms=2.0, clock=clock).open()  # short timeouts: lost replies cost little
     truth = bus.sync_read(range(1, 8), 44, 12)  # Velocity_Limit, Max/Min_Position_Limit: constant
     chain.set_reply_faults(drop=0.05, corrupt=0.05, seed=3)
     good = 0
@@ -109,7 +110,7 @@ def test_faulty_replies_are_retried_and_never_decoded_wrong(chain):
 
 def test_lost_port_is_reported_and_reconnect_reopens_it(bus, chain):
     chain.unplug()
-    with pytest.raises(PortLostError, match=r"serial port .*ttyDXL lost — check the U2D2 USB cable"):
+    with pytest.raises(PortLostError, match=r"serial port .*ttyDXL lost — the simulated chain's port was closed"):
         bus.read(1, "Present_Position")
     assert bus.lost
     with pytest.raises(PortLostError):
@@ -120,3 +121,23 @@ def test_lost_port_is_reported_and_reconnect_reopens_it(bus, chain):
     bus.reconnect()
     assert not bus.lost
     assert bus.ping(2).model == XM430_W350
+
+
+def test_on_real_hardware_the_messages_say_what_to_check():
+    """The same faults on a real-time bus (here the virtual chain on the wall clock, as on a U2D2) name the
+    cables to check; in simulation (above) they say it is the simulation."""
+    clock = WallClock()
+    with rx200_chain(clock) as chain, DynamixelBus(chain.port_name, names=SERVO_NAMES, clock=clock) as bus:
+        chain.servo(5).set_responsive(False)
+        with pytest.raises(ServoError, match=r"servo 5 \(wrist_angle\): ping failed .*check the servo's power and "
+                                             r"daisy-chain cable"):
+            bus.ping(5)
+        chain.unplug()
+        with pytest.raises(PortLostError, match=r"lost — check the U2D2 USB cable"):
+            bus.read(1, "Present_Position")
+
+
+def test_in_simulation_a_servo_that_does_not_answer_is_said_to_be_simulated(bus, chain):
+    chain.servo(5).set_responsive(False)
+    with pytest.raises(ServoError, match=r"in simulation: the simulated servo did not answer .*no cable to check"):
+        bus.ping(5)

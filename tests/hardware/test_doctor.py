@@ -3,8 +3,8 @@
 from armlab.hardware.doctor import find_u2d2, render, run_arm_checks
 
 
-def test_virtual_chain_passes_every_check(chain):
-    checks = run_arm_checks(chain.port_name)
+def test_virtual_chain_passes_every_check(chain, clock):
+    checks = run_arm_checks(chain.port_name, clock)
     assert all(check.status == "ok" for check in checks), render(checks)
     servos = [check for check in checks if check.name.startswith("servo ")]
     assert [check.name for check in servos][:2] == ["servo 1 (waist)", "servo 2 (shoulder)"]
@@ -12,10 +12,10 @@ def test_virtual_chain_passes_every_check(chain):
     assert "not a USB serial device" in render(checks)
 
 
-def test_problems_come_with_their_fix(chain):
+def test_problems_come_with_their_fix(chain, clock):
     chain.servo(4).inject_hardware_error(0x20)
     chain.servo(6).set_responsive(False)
-    checks = {check.name: check for check in run_arm_checks(chain.port_name)}
+    checks = {check.name: check for check in run_arm_checks(chain.port_name, clock)}
     assert checks["servo 4 (elbow)"].status == "problem" and "overload" in checks["servo 4 (elbow)"].detail
     assert "reboot" in checks["servo 4 (elbow)"].fix
     assert "not answering" in checks["servo 6 (wrist_rotate)"].detail

@@ -1,16 +1,16 @@
 """The virtual servo chain, driven through the real dynamixel_sdk over a real pty (no mocks).
 
-Virtual time runs 20× faster than real time (ScaledClock), so a 2 s move takes 0.1 s.
+The chain and the test run in simulated time (``SimClock``): a 2 s move takes no longer than the computer needs,
+and the SDK's port waits for replies through the clock (``ClockedPortHandler``), so a busy machine changes
+nothing.
 """
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
 import select
 import termios
-import time
 import tty
 
 import pytest
@@ -27,17 +27,15 @@ from dynamixel_sdk import (
     PortHandler,
 )
 
-from armlab.clock import ScaledClock
 from armlab.errors import ArmLabError
 from armlab.hardware.control_table import ALERT_BIT, XL430_W250, XM430_W350, to_signed
-from armlab.hardware.dynamixel import SDK_LATENCY_MS
+from armlab.hardware.dynamixel import SDK_LATENCY_MS, ClockedPortHandler
 from armlab.hardware.sim import profile
 from armlab.hardware.sim.protocol2 import PacketParser, build_packet, build_status, crc16, stuff, unstuff
 from armlab.hardware.sim.servos import SHADOW_MECHANICAL_OFFSET, rx200_chain
 from armlab.kinematics.gripper import CLOSED_ANGLE, OPEN_ANGLE, opening_from_angle
+from armlab.sim_clock import SimClock
 
-SPEED = 20.0
-PATIENT_LATENCY_MS = 100.0
 ACCESS, DATA_RANGE, DATA_LENGTH, DATA_LIMIT = 0x07, 0x04, 0x05, 0x06
 
 # e-manual Protocol 2.0 examples (rx200.md §3.1): packet without CRC, CRC low/high.
@@ -154,21 +152,11 @@ def test_sdk_sends_exactly_the_emanual_bytes(name):
 # ----- the chain through the SDK ----------------------------------------------------------------------------
 
 
-class PatientPortHandler(PortHandler):
-    """The SDK port with reply timeouts sized for a 100 ms adapter latency instead of 16 ms.
-
-    These tests call the SDK directly, without the driver's retries, and the virtual chain's thread can be kept
-    waiting for tens of milliseconds on a busy machine; a late reply must not read as a lost one.
-    """
-
-    def setPacketTimeout(self, packet_length):  # noqa: N802 (SDK name)
-        super().setPacketTimeout(packet_length)
-        self.packet_timeout += 2.0 * (PATIENT_LATENCY_MS - SDK_LATENCY_MS)
-
-
 @pytest.fixture
 def clock():
-    return ScaledClock(SPEED)
+    clock = SimClock()
+    yield clock
+    clock.close()
 
 
 @pytest.fixture
@@ -177,9 +165,14 @@ def chain(clock):
         yield chain
 
 
+def clocked_port(path, clock) -> ClockedPortHandler:
+    """The SDK's port, waiting and timing replies on ``clock``, sized for the SDK's default latency."""
+    return ClockedPortHandler(path, SDK_LATENCY_MS, clock)
+
+
 @pytest.fixture
-def bus(chain):
-    port = PatientPortHandler(chain.port_name)
+def bus(chain, clock):
+    port = clocked_port(chain.port_name, clock)
     assert port.openPort()
     yield port, PacketHandler(2.0)
     if port.is_open:
@@ -247,7 +240,7 @@ def test_ping_returns_each_model_number_and_broadcast_ping_lists_all(bus):
 
 def test_model_override_and_factory_sleep_pose(clock):
     with rx200_chain(clock, models={5: XM430_W350}) as chain:
-        port = PatientPortHandler(chain.port_name)
+        port = clocked_port(chain.port_name, clock)
         assert port.openPort()
         bus = (port, PacketHandler(2.0))
         assert ok(bus[1].ping(port, 5)) == XM430_W350
@@ -284,11 +277,11 @@ def test_eeprom_is_locked_while_torque_is_on(bus):
     assert write(bus, 1, 10, 1, 4) == 0 and read(bus, 1, 10, 1) == 4
 
 
-def replies_to(bus, send) -> list:
-    """Every status packet that arrives (within 50 ms real time) after ``send(port, ph)``."""
+def replies_to(bus, send, clock) -> list:
+    """Every status packet that arrives within 50 ms after ``send(port, ph)``."""
     port, ph = bus
     send(port, ph)
-    time.sleep(0.05)
+    clock.sleep(0.05)
     return PacketParser().feed(port.readPort(4096))
 
 
@@ -298,11 +291,11 @@ def test_shadow_follows_its_secondary_id_and_never_replies(chain, bus, clock):
     assert read(bus, 3, 132, 4) == read(bus, 2, 132, 4)  # calibrated
     assert read(bus, 3, 20, 4) == -SHADOW_MECHANICAL_OFFSET
     assert read(bus, 3, 64, 1) == 1  # torque on through ID 2
-    got = replies_to(bus, lambda p, h: h.write4ByteTxOnly(p, 2, 116, 2048))
+    got = replies_to(bus, lambda p, h: h.write4ByteTxOnly(p, 2, 116, 2048), clock)
     assert [(s.dxl_id, s.instruction) for s in got] == [(2, 0x55)]
     read_2 = build_packet(2, 0x02, bytes([132, 0, 4, 0]))
-    assert [s.dxl_id for s in replies_to(bus, lambda p, h: p.writePort(read_2))] == [2]
-    assert [s.dxl_id for s in replies_to(bus, lambda p, h: p.writePort(build_packet(2, 0x01)))] == [2]
+    assert [s.dxl_id for s in replies_to(bus, lambda p, h: p.writePort(read_2), clock)] == [2]
+    assert [s.dxl_id for s in replies_to(bus, lambda p, h: p.writePort(build_packet(2, 0x01)), clock)] == [2]
     group = GroupSyncWrite(port, ph, 116, 4)
     group.addParam(2, (1500).to_bytes(4, "little"))
     assert group.txPacket() == COMM_SUCCESS
@@ -314,7 +307,7 @@ def test_shadow_follows_its_secondary_id_and_never_replies(chain, bus, clock):
     assert read(bus, 3, 20, 4) == -SHADOW_MECHANICAL_OFFSET
 
 
-def test_reverse_mode_and_homing_offset_mirror_positions(chain, bus):
+def test_reverse_mode_and_homing_offset_mirror_positions(chain, bus, clock):
     elbow = chain.servo(4)
     assert read(bus, 4, 132, 4) == 3058 and elbow.joint_angle() == pytest.approx(1.55, abs=1e-3)
     assert write(bus, 4, 10, 1, 0) == 0
@@ -326,7 +319,7 @@ def test_reverse_mode_and_homing_offset_mirror_positions(chain, bus):
     assert write(bus, 1, 20, 4, 10) == 0 and read(bus, 1, 132, 4) == 2058
     assert write(bus, 4, 64, 1, 1) == 0
     assert write(bus, 4, 116, 4, 3000) == 0
-    time.sleep(0.05)
+    clock.sleep(0.05)
     assert read(bus, 4, 132, 4) == 3000
     assert read(bus, 4, 128, 4) == 0
 
@@ -339,17 +332,6 @@ def test_operating_mode_write_resets_gains_profiles_and_goal_limits(bus):
     assert write(bus, 2, 11, 1, 16) == 0
     assert [read(bus, 2, a, s) for a, s in [(84, 2), (80, 2), (78, 2), (112, 4), (108, 4), (100, 2), (102, 2)]] \
         == [800, 0, 100, 0, 0, 885, 1000]
-
-
-@contextlib.contextmanager
-def paused(clock):
-    """Virtual time all but stops (1/1000 of real time) inside the block, so bus round trips take no time."""
-    speed = clock.speed
-    clock.set_speed(1e-3)
-    try:
-        yield
-    finally:
-        clock.set_speed(speed)
 
 
 def arrival_bracket(clock, start, poll, arrived):
@@ -383,9 +365,8 @@ def test_time_based_move_takes_the_moving_time_and_replans_mid_move(chain, bus, 
         return (sync.getData(1, 122, 1), sync.getData(1, 123, 1), to_signed(sync.getData(1, 128, 4), 4),
                 to_signed(sync.getData(1, 132, 4), 4))
 
-    with paused(clock):
-        start = clock.now()
-        assert write(bus, 1, 116, 4, 3000) == 0
+    start = clock.now()
+    assert write(bus, 1, 116, 4, 3000) == 0
     away, there, samples = arrival_bracket(clock, start, poll, lambda s: s[0] == 0 and s[3] == 3000)
     assert away < 2.0 * 1.05 and there > 2.0 * 0.95
     mid = [state for t, state in samples if 0.8 < t < 1.2]
@@ -394,15 +375,13 @@ def test_time_based_move_takes_the_moving_time_and_replans_mid_move(chain, bus, 
     positions = [state[3] for _, state in samples]
     assert positions == sorted(positions)
 
-    with paused(clock):
-        start = clock.now()
-        assert write(bus, 1, 116, 4, 2048) == 0
+    start = clock.now()
+    assert write(bus, 1, 116, 4, 2048) == 0
     clock.sleep(1.0)
-    with paused(clock):
-        before = read(bus, 1, 132, 4)
-        assert write(bus, 1, 116, 4, 3500) == 0  # re-plan from the present state: another 2 s
-        after = read(bus, 1, 132, 4)
-        replanned = clock.now()
+    before = read(bus, 1, 132, 4)
+    assert write(bus, 1, 116, 4, 3500) == 0  # re-plan from the present state: another 2 s
+    after = read(bus, 1, 132, 4)
+    replanned = clock.now()
     assert abs(after - before) <= 1  # no jump
     away, there, _ = arrival_bracket(clock, replanned, poll, lambda s: s[0] == 0 and s[3] == 3500)
     assert away < 2.0 * 1.05 and there > 2.0 * 0.95
@@ -428,9 +407,8 @@ def test_velocity_based_profile_through_the_bus(bus, clock):
     assert write(bus, 6, 112, 4, 50) == 0  # 50 × 0.229 rpm ≈ 782 counts/s
     assert write(bus, 6, 108, 4, 10) == 0  # 10 × 214.577 rpm/min ≈ 2441 counts/s²
     assert write(bus, 6, 64, 1, 1) == 0
-    with paused(clock):
-        start = clock.now()
-        assert write(bus, 6, 116, 4, 3048) == 0
+    start = clock.now()
+    assert write(bus, 6, 116, 4, 3048) == 0
     clock.sleep(0.7)
     assert read(bus, 6, 128, 4) == 50 and read(bus, 6, 123, 1) & 0x30 == 0x30
     away, there, _ = arrival_bracket(clock, start, lambda: read(bus, 6, 122, 1), lambda moving: not moving)
@@ -477,7 +455,7 @@ def test_the_gripper_fingers_stop_at_the_ends_of_their_rails(chain, bus, clock):
     assert opening_from_angle(CLOSED_ANGLE) == pytest.approx(10.0)
 
 
-def test_hand_guiding_only_with_torque_off(chain, bus):
+def test_hand_guiding_only_with_torque_off(chain, bus, clock):
     waist, shoulder, shadow = chain.servo(1), chain.servo(2), chain.servo(3)
     waist.move_by_hand(0.5)
     assert read(bus, 1, 132, 4) == round(2048 + 0.5 * 2048 / math.pi)
@@ -488,7 +466,7 @@ def test_hand_guiding_only_with_torque_off(chain, bus):
     assert write(bus, 1, 64, 1, 1) == 0
     with pytest.raises(ArmLabError, match="servo 1 \\(waist\\)"):
         waist.move_by_hand(0.0)
-    time.sleep(0.05)
+    clock.sleep(0.05)
     assert waist.joint_angle() == pytest.approx(0.5, abs=2e-3)  # holds
 
 
@@ -553,13 +531,13 @@ def test_reboot_through_the_secondary_id_reboots_the_shadow(bus):
     assert read(bus, 3, 12, 1) == 2
 
 
-def test_status_return_level_and_unresponsive_servos(chain, bus):
+def test_status_return_level_and_unresponsive_servos(chain, bus, clock):
     port, ph = bus
     ph.write1ByteTxOnly(port, 5, 68, 1)
     assert ph.write1ByteTxRx(port, 5, 65, 1)[0] == COMM_RX_TIMEOUT  # no reply to writes, but done
     assert read(bus, 5, 65, 1) == 1
     ph.write1ByteTxOnly(port, 5, 68, 0)
-    time.sleep(0.01)
+    clock.sleep(0.01)
     assert ph.read1ByteTxRx(port, 5, 65)[1] == COMM_RX_TIMEOUT
     assert ok(ph.ping(port, 5)) == XL430_W250
     chain.servo(6).set_responsive(False)
@@ -568,12 +546,12 @@ def test_status_return_level_and_unresponsive_servos(chain, bus):
     assert ok(ph.ping(port, 6)) == XL430_W250
 
 
-def test_reg_write_waits_for_action(bus):
+def test_reg_write_waits_for_action(bus, clock):
     port, ph = bus
     assert ph.regWriteTxRx(port, 1, 65, 1, [1]) == (COMM_SUCCESS, 0)
     assert read(bus, 1, 65, 1) == 0 and read(bus, 1, 69, 1) == 1
     ph.action(port, 0xFE)
-    time.sleep(0.01)
+    clock.sleep(0.01)
     assert read(bus, 1, 65, 1) == 1 and read(bus, 1, 69, 1) == 0
 
 
@@ -604,19 +582,19 @@ def test_driver_rate_sync_reads_all_answer(bus):
     assert [sync.getData(i, 132, 4) for i in (1, 2, 4, 5, 6)] == [2048, 875, 3058, 2570, 2048]
 
 
-def test_unplug_breaks_the_port_and_replug_restores_it_at_the_same_path(chain, bus):
+def test_unplug_breaks_the_port_and_replug_restores_it_at_the_same_path(chain, bus, clock):
     port, ph = bus
     assert write(bus, 1, 65, 1, 1) == 0
     path = chain.port_name
     chain.unplug()
     assert not os.path.exists(path)
-    with pytest.raises((serial.SerialException, termios.error)):  # what pyserial raises on a vanished tty
+    with pytest.raises((OSError, termios.error)):  # what pyserial raises on a vanished tty (SerialException is one)
         ph.read1ByteTxRx(port, 1, 65)
     with pytest.raises(serial.SerialException):
         PortHandler(path).openPort()
     chain.replug()
     assert chain.port_name == path
-    fresh = PatientPortHandler(path)
+    fresh = clocked_port(path, clock)
     assert fresh.openPort()
     try:
         assert read((fresh, ph), 1, 65, 1) == 1  # servo state survived
@@ -624,10 +602,9 @@ def test_unplug_breaks_the_port_and_replug_restores_it_at_the_same_path(chain, b
         fresh.closePort()
 
 
-def test_temperature_rises_slowly_while_the_gripper_squeezes():
-    clock = ScaledClock(5000.0)
+def test_temperature_rises_slowly_while_the_gripper_squeezes(clock):
     with rx200_chain(clock) as chain:
-        port = PatientPortHandler(chain.port_name)
+        port = clocked_port(chain.port_name, clock)
         assert port.openPort()
         bus = (port, PacketHandler(2.0))
         gripper = chain.servo(7)
@@ -648,10 +625,10 @@ def test_temperature_rises_slowly_while_the_gripper_squeezes():
     assert load == -1000 and 110 < volts < 120
 
 
-def test_a_packet_with_a_bad_crc_gets_a_crc_error_status_and_is_not_executed(bus):
+def test_a_packet_with_a_bad_crc_gets_a_crc_error_status_and_is_not_executed(bus, clock):
     packet = bytearray(build_packet(1, 0x03, bytes([65, 0, 1])))
     packet[-1] ^= 0x55
-    got = replies_to(bus, lambda p, h: p.writePort(bytes(packet)))
+    got = replies_to(bus, lambda p, h: p.writePort(bytes(packet)), clock)
     assert [(s.dxl_id, s.params[0]) for s in got] == [(1, 0x03)]
     assert read(bus, 1, 65, 1) == 0
 

@@ -4,13 +4,11 @@ places a block while the physics thread steps the world; the gripper stalls on t
 import numpy as np
 import pytest
 
-from armlab.clock import ScaledClock
 from armlab.hardware.arm import RX200
 from armlab.hardware.sim.workcell import ARM_SERVO_IDS, Workcell
 from armlab.hardware.sim.world import ELEVATED_TAG_SPOTS, ArmImperfections, SimObject, default_dims
 from armlab.kinematics.grasp import plan_grasp
-
-SPEED = 4.0
+from armlab.sim_clock import SimClock
 
 
 def wait_for(clock, predicate, timeout):
@@ -35,7 +33,7 @@ def test_arm_state_reads_the_servos_and_applies_the_imperfections():
 
 
 def test_the_driver_picks_and_places_a_block_in_the_simulated_workcell():
-    clock = ScaledClock(SPEED)
+    clock = SimClock()
     block = SimObject(1, "cube", "green", "large", 0.0, 250.0, 0.0, 0.2, default_dims("cube"))
     with Workcell(clock=clock, scene=[block], imperfections=ArmImperfections.ideal()) as cell:
         arm = RX200(cell.port_name, clock, latency_ms=0.5).start()

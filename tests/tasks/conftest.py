@@ -1,10 +1,9 @@
-"""Simulated stations for the task tests: realistic arm imperfections, a clock 20× real time."""
+"""Simulated stations for the task tests: realistic arm imperfections, simulated time as fast as it goes."""
 
 import pytest
 
-from armlab.tasks.session import simulated_station, start_up
-
-SPEED = 10.0
+from armlab.station import build_simulated_station
+from armlab.tasks.session import start_up
 
 
 def _run(station, state, routine, timeout=600.0):
@@ -12,12 +11,6 @@ def _run(station, state, routine, timeout=600.0):
     status = station.machine.run(state, routine, timeout=timeout)
     assert not station.machine.busy
     return status
-
-
-@pytest.fixture
-def speed():
-    """The simulated clock's speed for the task tests (× real time)."""
-    return SPEED
 
 
 @pytest.fixture
@@ -32,8 +25,8 @@ def make_station(tmp_path):
     stations = []
 
     def make(scene, seed=0, calibrate=True, imperfections=None):
-        station = simulated_station(tmp_path / f"station{len(stations)}", scene=scene, seed=seed, speed=SPEED,
-                                    imperfections=imperfections)
+        station = build_simulated_station(tmp_path / f"station{len(stations)}", scene=scene, seed=seed,
+                                          imperfections=imperfections)
         stations.append(station)
         if calibrate:
             status = _run(station, "initialize", start_up(station))

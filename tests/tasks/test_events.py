@@ -15,16 +15,16 @@ CASES = [(name, level) for name, event in EVENTS.items() for level in event.leve
 
 
 @pytest.mark.parametrize(("name", "level"), CASES)
-def test_event_level_scores_full_points_in_time(name, level, speed):
-    result = run_event(name, level, seed=0, speed=speed)
+def test_event_level_scores_full_points_in_time(name, level):
+    result = run_event(name, level, seed=0)
     why = f"{result['failure']} {result['status']} {result['details']}"
     assert not result["failure"], why
     assert result["score"] == result["max_score"], why
     assert result["time_s"] <= result["time_limit_s"], why
 
 
-def test_the_event_command_prints_the_score(capsys, speed):
-    assert main(["event", "pick_n_sort", "--level", "1", "--seed", "1", "--speed", str(speed), "--headless"]) == 0
+def test_the_event_command_prints_the_score(capsys):
+    assert main(["event", "pick_n_sort", "--level", "1", "--seed", "1", "--headless"]) == 0
     document = json.loads(capsys.readouterr().out)
     assert document["score"] == document["max_score"] == 100
     assert 0 < document["time_s"] < 180 and document["failure"] == ""

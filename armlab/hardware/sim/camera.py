@@ -1,14 +1,17 @@
-"""The simulated RealSense: renders the workcell's world and arm at each frame time of the workcell's clock.
+"""The simulated RealSense: renders the workcell's world and arm at ``fps`` frames per second of the workcell's
+clock, each frame when it is first asked for.
 
-The servos, the world and this camera share one clock, so every image shows the arm where its true joints
-were at the frame's timestamp. Frames carry K and distortion (px), depth in mm (``depth_scale`` 0.001), the
-timestamp (s, workcell clock), the encoder joint angles (rad; the true ones if the workcell has no encoders)
-and the gripper opening (mm). ``ground_truth`` gives what each recent frame was rendered from.
+A real camera delivers a frame every 1/fps s; frame k shows the scene at some moment of its period. Here frame k
+is rendered the first time ``latest`` or ``read`` is called in its period, showing the world and the arm as
+they are at that call (its timestamp), so no computer time is spent on frames nobody looks at and the same run
+shows the same frames on any computer. Frames carry K and distortion (px), depth in mm (``depth_scale`` 0.001),
+the timestamp (s, workcell clock), the encoder joint angles (rad) and the gripper opening (mm).
+``ground_truth`` gives what each recent frame was rendered from.
 """
 
 from __future__ import annotations
 
-import logging
+import math
 import threading
 from collections import deque
 
@@ -18,10 +21,6 @@ from armlab.errors import HardwareError
 from armlab.hardware.camera import Camera, Frame
 from armlab.hardware.sim.render import CameraModel, Renderer, RenderResult
 
-log = logging.getLogger(__name__)
-
-POLL_S = 0.05
-"""Longest real-time wait between checks for a new frame or a stop request (s)."""
 GROUND_TRUTH_KEPT = 16
 
 
@@ -29,7 +28,7 @@ class SimCamera(Camera):
     """A ``Camera`` over a ``Workcell``: ``fps`` frames per second of workcell-clock time.
 
     ``model`` defaults to the lab camera; ``noise`` and ``seed`` go to the ``Renderer`` (lighting and noise), and
-    ``renderer_options`` (``depth_bias_mm``, ``depth_scale``, ``lighting``) too.
+    ``renderer_options`` (``depth_bias_mm``, ``depth_scale``, ``lighting``, …) too.
     """
 
     name = "simulated RealSense"
@@ -41,59 +40,47 @@ class SimCamera(Camera):
         self.fps = float(fps)
         self.renderer = Renderer(model, noise=noise, seed=seed, **renderer_options)
         self.model = self.renderer.model
-        self._cond = threading.Condition()
+        self._render_lock = threading.Lock()
+        """Held while a frame is rendered (the renderer keeps caches); it waits on nothing of the clock's."""
         self._latest: Frame | None = None
         self._returned = -1
         self._truth: deque[tuple[int, RenderResult]] = deque(maxlen=GROUND_TRUTH_KEPT)
-        self._error: str | None = None
         self._running = False
-        self._thread: threading.Thread | None = None
 
     def start(self) -> None:
-        if self._running:
-            return
         self._running = True
-        self._error = None
-        self._thread = threading.Thread(target=self._run, name="sim-camera", daemon=True)
-        self._thread.start()
 
     def stop(self) -> None:
         self._running = False
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
-            self._thread = None
 
     def read(self, timeout: float = 1.0) -> Frame:
-        """The next frame newer than the last one returned; ``timeout`` in workcell-clock seconds."""
-        deadline = self.clock.now() + timeout
-        with self._cond:
-            while self._latest is None or self._latest.frame_number == self._returned:
-                if self._error is not None:
-                    raise HardwareError(f"{self.name} stopped: {self._error}")
-                if not self._running:
-                    raise HardwareError(f"{self.name} is not started; call start() first")
-                remaining = deadline - self.clock.now()
-                if remaining <= 0:
-                    raise HardwareError(f"no frame from the {self.name} within {timeout:g} s")
-                self._cond.wait(min(remaining / self._speed(), POLL_S))
-            self._returned = self._latest.frame_number
-            return self._latest
+        """The next frame newer than the last one returned; ``timeout`` in workcell-clock seconds (a frame
+        comes within one frame period, so it only matters when that is longer)."""
+        self._check_running()
+        frame = self._current()
+        if frame.frame_number == self._returned:
+            wait = (frame.frame_number + 1) / self.fps - self.clock.now()
+            if wait > timeout:
+                raise HardwareError(f"no frame from the {self.name} within {timeout:g} s")
+            self.clock.sleep(max(wait, 0.0))
+            frame = self._current()
+        self._returned = frame.frame_number
+        return frame
 
     def latest(self) -> Frame | None:
-        with self._cond:
-            return self._latest
+        return self._current() if self._running else self._latest
 
     def ground_truth(self, frame_number: int | None = None) -> RenderResult:
         """What frame ``frame_number`` (default: the newest) was rendered from: true camera pose, K, the objects,
         the label image, the true joints and gripper opening. Only the last few frames are kept."""
-        with self._cond:
+        with self._render_lock:
             for number, result in reversed(self._truth):
                 if frame_number is None or number == frame_number:
                     return result
         raise KeyError(f"no ground truth kept for frame {frame_number}")
 
     def capture(self, frame_number: int) -> tuple[Frame, RenderResult]:
-        """Render one frame of the workcell now (also what the capture thread calls)."""
+        """Render one frame of the workcell now."""
         timestamp = self.clock.now()
         joints, gripper_mm = self.workcell.arm_state()
         reported = np.asarray(self.workcell.encoder_joints()[0], float)
@@ -105,31 +92,16 @@ class SimCamera(Camera):
                       gripper_mm=float(gripper_mm))
         return frame, result
 
-    def _speed(self) -> float:
-        """How many clock seconds pass per real second."""
-        return getattr(self.clock, "speed", 1.0)
+    def _check_running(self) -> None:
+        if not self._running:
+            raise HardwareError(f"{self.name} is not started; call start() first")
 
-    def _run(self) -> None:
-        period = 1.0 / self.fps
-        due = self.clock.now()
-        number = 0
-        while self._running:
-            wait = due - self.clock.now()
-            if wait > 0:
-                self.clock.sleep(min(wait, POLL_S * self._speed()))
-                continue
-            try:
+    def _current(self) -> Frame:
+        """The frame of the present frame period, rendered now if it has not been yet."""
+        number = math.floor(self.clock.now() * self.fps + 1e-9)
+        with self._render_lock:
+            if self._latest is None or self._latest.frame_number < number:
                 frame, result = self.capture(number)
-            except Exception as e:
-                log.exception("simulated camera failed")
-                with self._cond:
-                    self._error = f"{type(e).__name__}: {e}"
-                    self._running = False
-                    self._cond.notify_all()
-                return
-            with self._cond:
                 self._latest = frame
                 self._truth.append((number, result))
-                self._cond.notify_all()
-            number += 1
-            due = max(due + period, self.clock.now())
+            return self._latest

@@ -452,6 +452,8 @@ class VirtualServo:
         dt, self._t = now - self._t, now
         mode = self._mode()
         present = self._to_present(self._shaft)
+        if dt <= 0.0 and mode not in POSITION_MODES and self._get("Torque_Enable"):
+            return  # no time has passed: a driven motion is as the last update left it
         effort, self._stalled = 0.0, False
         if not self._get("Torque_Enable"):
             self._velocity = 0.0

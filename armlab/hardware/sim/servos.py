@@ -1,10 +1,12 @@
 """A virtual chain of Dynamixel servos behind a pseudo-terminal, spoken to with real Protocol 2.0 bytes.
 
 ``VirtualServoChain.port_name`` is a stable path (a symlink in a private temporary directory pointing at the
-pty slave) that the real ``dynamixel_sdk`` opens like ``/dev/ttyDXL``. One background thread blocks on the pty
-master, parses instruction packets and writes the servos' status packets. ``unplug()`` closes the pty (the SDK
-then gets I/O errors and the path disappears); ``replug()`` opens a new pty behind the *same* path, so a driver
-can reconnect by port name. Baud rate is irrelevant on a pty and is not checked.
+pty slave) that the real ``dynamixel_sdk`` opens like ``/dev/ttyDXL``. One thread of the chain's clock waits on
+the pty master, parses instruction packets and writes the servos' status packets once request and replies have
+crossed the line at 1 Mbaud (``LINE_S_PER_BYTE``, clock time); the clock follows the bytes through the pty. Baud
+rate is otherwise irrelevant on a pty and is not checked. ``unplug()`` closes the pty (the SDK then gets I/O
+errors and the path disappears); ``replug()`` opens a new pty behind the *same* path, so a driver can reconnect
+by port name.
 
 ``rx200_chain`` builds the seven servos of an Interbotix RX200 in factory state, resting in the sleep pose.
 """
@@ -15,7 +17,6 @@ import contextlib
 import logging
 import os
 import random
-import select
 import shutil
 import tempfile
 import threading
@@ -34,7 +35,10 @@ __all__ = ["VirtualServo", "VirtualServoChain", "rx200_chain", "RX200_JOINTS", "
 log = logging.getLogger(__name__)
 
 QUIET_GAP_S = 0.1
-"""Real seconds of silence after which a half-received packet is dropped."""
+"""Seconds (clock) of silence after which a half-received packet is dropped."""
+LINE_S_PER_BYTE = 10e-6
+"""Time (s) a byte takes on the bus at 1 Mbaud (10 bits): a status packet goes out once its request and it have
+crossed the line."""
 
 
 class VirtualServoChain:
@@ -50,13 +54,14 @@ class VirtualServoChain:
             raise HardwareError(f"virtual servo chain: duplicate servo IDs in {ids}; give every servo its own ID")
         for servo in self._servos:
             servo.attach_clock(clock)
+        self._clock = clock
         self._dir = tempfile.mkdtemp(prefix="armlab-dxl-")
         self.port_name = os.path.join(self._dir, "ttyDXL")
         """Stable path of the virtual port (a symlink to the current pty slave)."""
         self._master: int | None = None
         self._slave: int | None = None
         self._wake: tuple[int, int] | None = None
-        self._thread: threading.Thread | None = None
+        self._thread = None
         self._fault_lock = threading.Lock()
         self._drop = self._corrupt = 0.0
         self._rng = random.Random(0)
@@ -123,9 +128,10 @@ class VirtualServoChain:
         os.symlink(os.ttyname(slave), link)
         os.replace(link, self.port_name)
         self._master, self._slave = master, slave
+        self._clock.link_pty(master, slave)
         self._wake = os.pipe()
-        self._thread = threading.Thread(target=self._serve, args=(master, self._wake[0]),
-                                        name="virtual-servo-chain", daemon=True)
+        wake = self._wake[0]
+        self._thread = self._clock.thread(lambda: self._serve(master, wake), "virtual-servo-chain")
         self._thread.start()
 
     def _close(self) -> None:
@@ -133,6 +139,7 @@ class VirtualServoChain:
             return
         os.write(self._wake[1], b"x")
         self._thread.join()
+        self._clock.unlink_pty(self._master)
         with contextlib.suppress(FileNotFoundError):
             os.unlink(self.port_name)
         for fd in (self._master, self._slave, *self._wake):
@@ -142,8 +149,9 @@ class VirtualServoChain:
     def _serve(self, master: int, wake: int) -> None:
         """I/O thread: block on the pty master, answer every complete packet, until woken to stop."""
         parser = p2.PacketParser()
+        clock = self._clock
         while True:
-            ready, _, _ = select.select([master, wake], [], [], QUIET_GAP_S if parser.pending else None)
+            ready = clock.wait_readable([master, wake], QUIET_GAP_S if parser.pending else None)
             if wake in ready:
                 return
             if not ready:
@@ -153,6 +161,7 @@ class VirtualServoChain:
                 data = os.read(master, 4096)
             except OSError:
                 return
+            clock.received(master, len(data))
             replies = []
             packets = parser.feed(data)
             if packets and self.before_answer is not None:
@@ -166,9 +175,13 @@ class VirtualServoChain:
                 except Exception:  # a bug here must not kill the bus
                     log.exception("virtual servo chain failed to handle %s", packet)
             out = self._apply_faults(replies)
+            if out:
+                clock.sleep(LINE_S_PER_BYTE * (len(data) + len(out)))
             try:
                 while out:
-                    out = out[os.write(master, out):]
+                    written = os.write(master, out)
+                    clock.sent(master, written)
+                    out = out[written:]
             except OSError:
                 return
 

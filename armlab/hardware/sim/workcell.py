@@ -1,10 +1,10 @@
 """The simulated workcell: one clock, the RX200's virtual servo chain and the world, tied by a physics thread.
 
-The physics thread wakes every ``PHYSICS_PERIOD_S`` of virtual time, reads the servos' present angles (rad)
+The physics thread wakes every ``PHYSICS_PERIOD_S`` of simulated time, reads the servos' present angles (rad)
 and steps the world, so a grasp, a carried block or a collision follows whatever the driver commands over the
 pty. The world is also stepped before the chain answers each packet, so what the driver reads never runs
-ahead of the world (on a busy machine the physics thread can fall behind a fast clock). The world tells the
-gripper servo where a block stops its fingers.
+ahead of the world. The world tells the gripper servo where a block stops its fingers. Everything runs on one
+``SimClock``: however busy the computer, a run goes the same way.
 
 The angles are what each servo's Present Position reads, so until the driver has written the Interbotix Drive
 Modes (reverse on elbow and wrist_angle) those two read, and the world sees them, negated.
@@ -18,10 +18,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from armlab.clock import Clock, ScaledClock
+from armlab.clock import Clock
 from armlab.hardware.sim.servos import rx200_chain
 from armlab.hardware.sim.world import BOARD_TAGS, ArmImperfections, SimObject, World, elevated_tags
 from armlab.kinematics.gripper import opening_from_angle
+from armlab.sim_clock import SimClock
 
 log = logging.getLogger(__name__)
 
@@ -33,7 +34,7 @@ PHYSICS_PERIOD_S = 0.01
 
 
 class Workcell:
-    """A simulated RX200 workcell: ``clock`` (a ScaledClock at real speed by default), ``chain`` (open its
+    """A simulated RX200 workcell: ``clock`` (a new unpaced SimClock by default), ``chain`` (open its
     ``port_name`` with the real dynamixel-sdk) and ``world``: the objects of ``scene``, the board tags and, for
     ``tag_spots`` {tag id: (x, y, height) mm} (e.g. ``world.ELEVATED_TAG_SPOTS``), elevated tags on pedestals.
     ``imperfections`` defaults to ``ArmImperfections.realistic(seed)``; ``servo_models`` as for ``rx200_chain``.
@@ -48,7 +49,7 @@ class Workcell:
         tag_spots: dict[int, tuple[float, float, float]] | None = None,
         servo_models: dict[int, int] | None = None,
     ):
-        self.clock = clock if clock is not None else ScaledClock()
+        self.clock = clock if clock is not None else SimClock()
         self.chain = rx200_chain(self.clock, servo_models)
         self._arm = [self.chain.servo(i) for i in ARM_SERVO_IDS]
         self._gripper = self.chain.servo(GRIPPER_SERVO_ID)
@@ -61,7 +62,7 @@ class Workcell:
         )
         self.chain.before_answer = self.step
         self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._thread = None
 
     @property
     def port_name(self) -> str:
@@ -87,7 +88,7 @@ class Workcell:
         if self._thread is None:
             self.chain.start()
             self._stop.clear()
-            self._thread = threading.Thread(target=self._run, name="workcell-physics", daemon=True)
+            self._thread = self.clock.thread(self._run, "workcell-physics")
             self._thread.start()
         return self
 
