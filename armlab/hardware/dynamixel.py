@@ -43,7 +43,7 @@ BAUDRATE = 1_000_000
 SDK_LATENCY_MS = float(sdk.port_handler.LATENCY_TIMER)
 """The USB latency (ms) the SDK assumes when it sizes reply timeouts; FTDI's default is 16 ms."""
 DRAIN_QUIET_MS = 1.0
-"""After a failed transaction the line must be silent for the latency plus this long (ms, wall) before the
+"""After a failed transaction the line must be silent for the latency plus this long (ms of the bus clock) before the
 next request, so a late reply cannot be taken for the answer to it."""
 DRAIN_MAX_MS = 50.0
 
