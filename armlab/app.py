@@ -211,6 +211,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_score_parser(sub)
     from armlab.vision.learn_command import add_learn_parser
     add_learn_parser(sub)
+    from armlab.hardware.sim.sim_frame_command import add_sim_frame_parser
+    add_sim_frame_parser(sub)
     from armlab.gui.label_command import add_label_parser
     add_label_parser(sub)
     from armlab.tasks.event_command import add_event_parser

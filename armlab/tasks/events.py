@@ -13,10 +13,11 @@ from dataclasses import dataclass
 from functools import cache
 
 from armlab.errors import ArmLabError, RouteBlockedError, UnreachableError
+from armlab.hardware.sim.props import hand_visit
 from armlab.hardware.sim.world import SimObject, default_dims
 from armlab.kinematics.geometry import HOME
 from armlab.planning import EDGE_MM, GRASP_DEPTH_MM, RELEASE_CLEARANCE_MM, Planner, straight_approach
-from armlab.routines import Routine
+from armlab.routines import Routine, Sleep
 from armlab.tasks import scoring
 from armlab.tasks.arrange import arrange, recover, unstack
 from armlab.tasks.layouts import RAINBOW, SORT_LARGE, SORT_SMALL, Slot, buffer_spots, line, rainbow, stack
@@ -31,6 +32,17 @@ TOWER_CLEARANCE_MM = 100.0
 """No other block may stand this close to the tower (fingers grasping it would knock the tower)."""
 FEED_SPOTS = ((-150.0, 150.0), (150.0, 150.0), (-200.0, 250.0), (200.0, 250.0))
 """Where, in simulation, a team member sets down the next block for To the sky (mm)."""
+FEED_HAND_ID = 2000
+"""Object id of the simulated team member's hand (above every block's and pedestal's)."""
+FEED_HAND_HEIGHT_MM = 60.0
+"""How high above the board (mm) that hand hovers while it sets a block down."""
+REACHING_IN_MM = 50.0
+"""Something seen standing higher than this over the board while To the sky waits for a block is a hand
+setting it down (the blocks fed lie single, 38 mm high); the arm waits for it to go."""
+FEED_WAIT_S = 20.0
+FEED_LOOK_S = 0.5
+"""How long (s) To the sky waits for a block set down for it to be seen with the hand gone, looking every
+``FEED_LOOK_S``."""
 STACK_SPOTS = ((-150.0, 230.0), (150.0, 230.0), (0.0, 250.0), (-200.0, 150.0), (200.0, 150.0))
 """Where Stack 'em high builds its stacks (mm), large on the first clear one, small on the next."""
 STACK_CLEARANCE_MM = 60.0
@@ -214,15 +226,23 @@ def _usable(planner: Planner, tower, blocked) -> list:
             and all(math.hypot(b.x - x, b.y - y) > 20 for x, y in blocked)]
 
 
-def _feed(station, planner: Planner) -> bool:
+def _feed(station, planner: Planner, hand: bool = False) -> bool:
     """Simulation only: like a team member, set a large block down on a free feed spot; False when there is
-    no simulated world to do it in."""
+    no simulated world to do it in. With ``hand``, a hand reaches in over the spot from the board's nearest
+    edge, the block appears under it while it stays, and it withdraws (``props.HandVisit``); without, the block
+    is there at once."""
     if station.workcell is None:
         return False
     world = station.workcell.world
     spot = planner.free_spot("large", FEED_SPOTS)
-    new_id = max(o.id for o in world.objects) + 1
-    world.add(SimObject(new_id, "cube", "red", "large", *spot, 0.0, 0.0, default_dims("cube", "large")))
+    new_id = max((o.id for o in world.objects if not o.scenery), default=0) + 1
+    block = SimObject(new_id, "cube", "red", "large", *spot, 0.0, 0.0, default_dims("cube", "large"))
+    if not hand:
+        world.add(block)
+        return True
+    visit = hand_visit(FEED_HAND_ID, world.board, spot, FEED_HAND_HEIGHT_MM, station.clock.now())
+    world.script(FEED_HAND_ID, visit)
+    world.add_at(block, visit.arrival + visit.stay_s / 2)
     return True
 
 
@@ -235,10 +255,27 @@ def _tower_spot(planner: Planner) -> tuple[float, float]:
     return TOWER_SPOT
 
 
-def to_the_sky(station, level: int) -> Routine:
+def _fed_block(station, planner: Planner, tower, blocked) -> Routine:
+    """Look until a block set down for the tower is seen and nothing reaches over the board any more (a team
+    member's hand: anything seen standing higher than ``REACHING_IN_MM``), for up to ``FEED_WAIT_S``; returns
+    the usable blocks then (none when the time is up)."""
+    waited_until = station.clock.now() + FEED_WAIT_S
+    while True:
+        seen = yield from planner.look()
+        loose = _usable(planner, tower, blocked)
+        reaching = [d for d in seen.distractors if d.z > REACHING_IN_MM]
+        if (loose and not reaching) or station.clock.now() > waited_until:
+            return loose if not reaching else []
+        station.machine.say("To the sky: waiting for the hand to leave the board" if reaching
+                            else "To the sky: waiting for the next block")
+        yield Sleep(FEED_LOOK_S)
+
+
+def to_the_sky(station, level: int, hand: bool = True) -> Routine:
     """As high a tower of large blocks as the arm can reach (bonus event); blocks are never taken from
     next to the tower. Each round starts from what the camera saw last (after the placement, or the
-    recovery)."""
+    recovery). ``hand``: in simulation the fed blocks are set down by a hand (``_feed``), and the arm waits for
+    it to leave the board."""
     planner, start = yield from _begin(station)
     tower = _tower_spot(planner)
     planner.reserved.append((*tower, TOWER_CLEARANCE_MM))
@@ -259,9 +296,8 @@ def to_the_sky(station, level: int) -> Routine:
         if height >= limit:
             return f"tower of {height} blocks, the arm's limit"
         loose = _usable(planner, tower, blocked)
-        if not loose and _feed(station, planner):
-            yield from planner.look()
-            loose = _usable(planner, tower, blocked)
+        if not loose and _feed(station, planner, hand):
+            loose = yield from _fed_block(station, planner, tower, blocked)
         if not loose:
             return f"tower of {height}: no more blocks"
         block = max(loose, key=lambda b: math.hypot(b.x - tower[0], b.y - tower[1]))

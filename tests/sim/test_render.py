@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from armlab.hardware.sim import props
 from armlab.hardware.sim.camera import SimCamera
 from armlab.hardware.sim.render import (
     LABEL_ARM,
@@ -234,3 +235,36 @@ def test_arm_solids_hold_the_fingers_apart_by_the_opening():
     gap = np.linalg.norm(left.pose[:3, 3] - right.pose[:3, 3]) - 2 * left.half_extents[1]
     assert gap == pytest.approx(55.0)
     assert np.allclose(left.pose[:3, :3], joint_frames(q)[5][:3, :3])
+
+
+def test_props_and_bars_are_drawn_part_by_part_in_their_colours_at_their_heights():
+    objects = [
+        props.screwdriver(1, -200.0, 300.0, 0.0, "red"),
+        props.cable(2, [(-620, 100, -12), (-565, 100, -12), (-550, 100, 0), (-420, 100, 0)], "white"),
+        props.hand(3, (300.0, 250.0), math.pi, 150.0, "gray"),
+        SimObject(4, "bar", "cyan", "small", -50.0, 400.0, 0.0, 0.0, default_dims("bar", "small")),
+    ]
+    renderer = Renderer(lab_camera(), noise=False, lighting=False)
+    result = renderer.render(World(objects), Q_AWAY, 40.0)
+    points = {
+        "handle": (1, (-255.0, 300.0, 28.0)),
+        "shaft": (1, (-155.0, 300.0, 17.0)),
+        "cord on the board": (2, (-480.0, 100.0, 6.0)),
+        "cord on the table": (2, (-590.0, 100.0, -6.0)),
+        "palm": (3, (422.0, 260.0, 180.0)),
+        "sleeve": (3, (520.0, 250.0, 210.0)),
+        "bar": (4, (-50.0, 400.0, 25.0)),
+    }
+    colour = {}
+    for name, (oid, point) in points.items():
+        uv, z = pixel(renderer.model, point)
+        assert at(result.labels, uv) == LABEL_OBJECT + oid, name
+        assert at(result.depth, uv) == pytest.approx(z, abs=2.0), name
+        colour[name] = at(result.color, uv).astype(int)
+    b, g, r = colour["handle"]
+    assert r > 2 * g and r > 2 * b, "the handle in the tool's colour"
+    assert np.ptp(colour["shaft"]) < 15 and np.ptp(colour["sleeve"]) < 15, "steel and a grey sleeve"
+    b, g, r = colour["palm"]
+    assert r > g > b, "skin"
+    b, g, r = colour["bar"]
+    assert b > g > r, "cyan"

@@ -7,6 +7,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
+from armlab.hardware.sim.lab_scenes import LAB_SCENES
 from armlab.hardware.sim.scenes import (
     CHECKPOINT_SPOTS,
     SCENES,
@@ -83,7 +84,7 @@ def sizes(cubes):
 
 def test_every_event_and_level_has_a_rule():
     assert set(RULES) == set(CASES)
-    assert set(scene_names()) == {*SCENES, "checkpoint"}
+    assert set(scene_names()) == {*SCENES, "checkpoint", *LAB_SCENES}
 
 
 @pytest.mark.parametrize(("name", "level"), CASES)

@@ -6,8 +6,10 @@ import math
 import numpy as np
 import pytest
 
+from armlab.hardware.sim import props
 from armlab.hardware.sim.world import (
     BOARD_TAGS,
+    COLORS,
     ArmImperfections,
     BoardSpec,
     SimObject,
@@ -17,6 +19,7 @@ from armlab.hardware.sim.world import (
     overlap_area,
 )
 from armlab.kinematics.fk import fk_pox
+from armlab.kinematics.geometry import SLEEP
 from armlab.kinematics.grasp import plan_grasp
 from armlab.kinematics.gripper import CLOSED_ANGLE, OPEN_ANGLE, angle_from_opening, opening_from_angle
 
@@ -458,3 +461,82 @@ def test_backlash_depends_on_the_direction_of_the_last_motion():
     world.step(q, OPEN_ANGLE, 0.03)
     from_above = world.true_joints(q)
     assert from_above - from_below == pytest.approx(np.full(5, math.radians(0.25)))
+
+
+# --- pieces of real scenes: other colours, bars, tools, cables, hands --------------------------------------------
+
+
+def test_pieces_of_other_colours_and_the_new_kinds_are_objects():
+    for color in ("cyan", "black", "pink", "white"):
+        assert SimObject(1, "cube", color, "large", 0, 250, 0, 0, default_dims("cube")).top == 38.0
+    assert COLORS == ("red", "orange", "yellow", "green", "blue", "purple")
+    assert default_dims("bar", "small") == (75.0, 25.0, 25.0) and default_dims("bar", "large") == (76.0, 38.0, 38.0)
+    assert [SimObject(1, k, "black", "large", 0, 250, 0, 0, default_dims(k)).fixed
+            for k in ("bar", "screwdriver", "tape_measure")] == [False, True, True]
+    with pytest.raises(ValueError, match="path"):
+        SimObject(1, "cable", "black", "large", 0, 250, 0, 0, default_dims("cable"))
+    with pytest.raises(ValueError, match="path"):
+        SimObject(1, "cube", "red", "large", 0, 250, 0, 0, default_dims("cube"), path=((0, 0, 0), (10, 0, 0)))
+    cord = props.cable(1, [(-600, 100, -12), (-550, 100, 0), (-400, 160, 0)])
+    assert cord.scenery and cord.fixed
+    assert cord.corners[:, 0].min() == pytest.approx(-603.0) and cord.corners[:, 1].max() == pytest.approx(163.0)
+    assert cord.bottom == pytest.approx(-12.0) and cord.top == pytest.approx(6.0)
+
+
+def test_a_bar_and_a_cube_of_another_colour_are_grasped_like_blocks(rig):
+    yaw = math.atan2(250, 100) - math.pi / 2
+    for obj in (cube(1, 100, 250, yaw=yaw, color="cyan"),
+                SimObject(1, "bar", "pink", "small", 100, 250, 0.0, yaw + math.pi / 2, default_dims("bar", "small"))):
+        world, drv, gripper = rig(obj)
+        pick(drv, 100, 250, obj.top, yaw, depth=10.0)
+        assert world.held_id == 1
+        assert opening_from_angle(gripper.limit) == pytest.approx(obj.dims[1], abs=0.3)
+
+
+def test_a_tool_is_hit_but_stays_put(rig):
+    tool = props.screwdriver(1, 0.0, 300.0, 0.0, "yellow")
+    world, drv, _ = rig(tool)
+    drv.angle = CLOSED_ANGLE
+    drv.to(-40, 300, 100)
+    drv.to(-40, 300, 5, steps=40)
+    assert kinds(world) == ["collision"]
+    assert world.get(1) == tool and world.held_id is None
+
+
+def test_cables_and_hands_take_no_part_in_the_physics(rig):
+    cord = props.cable(1, [(-600, 250, -12), (-550, 250, 0), (-40, 250, 0), (40, 250, 0)])
+    hand = props.hand(2, (150, 250), math.pi, 30.0)
+    world, drv, _ = rig(cord, hand, cube(3, 150, 150))
+    drv.angle = CLOSED_ANGLE
+    for x in (0, 150):
+        drv.to(x, 250, 120)
+        drv.to(x, 250, 10, steps=40)
+    assert world.events == () and world.get(1) == cord and world.get(2) == hand
+    drv.open()
+    pick(drv, 150, 150, 38.0)
+    drv.to(20, 250, 100, steps=20)
+    drv.to(20, 250, 50, steps=20)
+    drv.open()
+    assert world.get(3).z == pytest.approx(0.0), "a block let go over a cable rests on the board"
+
+
+def test_a_script_brings_a_hand_in_and_takes_it_out_by_world_time():
+    world = World(imperfections=ArmImperfections.ideal())
+    visit = props.hand_visit(7, world.board, (-150.0, 150.0), 60.0, start=10.0)
+    block = cube(1, -150.0, 150.0)
+    world.script(7, visit)
+    world.add_at(block, visit.arrival + 0.5)
+    seen = {}
+    for t in (9.0, visit.start + visit.reach_s / 2, visit.arrival, visit.arrival + 1.0, visit.end + 0.1):
+        world.step(SLEEP, OPEN_ANGLE, t)
+        seen[t] = {o.id: o for o in world.objects}
+    before, reaching, over, staying, after = seen.values()
+    assert before == {} and set(after) == {1}
+    assert set(reaching) == {7} and set(staying) == {1, 7}
+    tip = np.array([over[7].x, over[7].y]) + 210.0 * np.array([math.cos(over[7].yaw), math.sin(over[7].yaw)])
+    assert tip == pytest.approx((-150.0, 150.0), abs=1e-6) and over[7].bottom == pytest.approx(60.0)
+    assert reaching[7].y > over[7].y, "it comes in from the far edge, the nearest to the spot"
+    assert staying[1] == block
+    world.script(8, lambda now: cube(8, 0.0, 250.0))
+    with pytest.raises(ValueError, match="scenery"):
+        world.step(SLEEP, OPEN_ANGLE, 30.0)

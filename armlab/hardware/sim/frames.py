@@ -6,21 +6,24 @@ import numpy as np
 
 from armlab.hardware.camera import Frame
 from armlab.hardware.sim.render import CameraModel, Renderer, RenderResult, lab_camera
+from armlab.hardware.sim.station_look import StationLook
 from armlab.hardware.sim.world import BOARD_TAGS, World
 from armlab.kinematics.geometry import SLEEP
 
 
 def simulated_frame(objects=(), camera: CameraModel | None = None, camera_seed: int | None = None, joints=SLEEP,
                     gripper_mm: float = 40.0, tags=BOARD_TAGS, noise: bool = True, seed: int = 3,
-                    **renderer_options) -> tuple[Frame, RenderResult]:
+                    look: StationLook | None = None, **renderer_options) -> tuple[Frame, RenderResult]:
     """A Frame of a world holding ``objects`` (arm at ``joints``) and the RenderResult it was made from.
 
-    ``camera`` defaults to the lab camera ``lab_camera(camera_seed)``; ``renderer_options`` go to ``Renderer``
-    (``lighting``, ``depth_bias_mm``, ``depth_scale``).
+    ``camera`` defaults to the lab camera ``lab_camera(camera_seed)``; ``look`` is the station's look
+    (``StationLook.sample(seed)`` for a real station's; None: the simulator's own); ``renderer_options`` go to
+    ``Renderer`` (``lighting``, ``depth_bias_mm``, ``depth_scale``).
     """
     world = World(objects=objects, tags=tags)
     model = camera or lab_camera(camera_seed)
-    result = Renderer(model, noise=noise, seed=seed, **renderer_options).render(world, joints, gripper_mm)
+    renderer = Renderer(model, noise=noise, seed=seed, look=look, **renderer_options)
+    result = renderer.render(world, joints, gripper_mm)
     frame = Frame(result.color, result.depth, result.K, result.distortion, joints=np.asarray(joints, float),
                   gripper_mm=gripper_mm)
     return frame, result

@@ -5,7 +5,9 @@ A z-buffer rasteriser on OpenCV: every solid is a set of planar convex faces; a 
 camera coordinates, z = c / (n·r) with r = K⁻¹[u v 1]). The board and tags are textured planes drawn with
 ``cv2.warpPerspective``. The static scene (table, board, tags, objects) is cached on ``world.version``; a frame
 copies it, draws the arm (and any object that moved since the cache was made) with a depth test, applies lens
-distortion, then colour noise and the depth sensor's bias, scale, noise, edge holes and dropouts.
+distortion, then colour noise and the depth sensor's bias, scale, noise, edge holes and dropouts. A
+``StationLook`` (``station_look``) gives a real station's board, table, light, block colours and depth artefacts;
+without one the simulator's own look is drawn.
 
 Units: mm and rad; pixel centres at integer coordinates (OpenCV). Depth is along the camera's z axis.
 Labels (uint16): ``LABEL_BOARD`` 0, ``LABEL_TABLE``, ``LABEL_ARM``, ``LABEL_TAG + tag id`` (the printed tag and
@@ -15,13 +17,15 @@ its white margin), ``LABEL_OBJECT + object id``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
 import cv2
 import numpy as np
 
+from armlab.hardware.sim import look_fields
 from armlab.hardware.sim import world as world_model
+from armlab.hardware.sim.station_look import StationLook
 from armlab.hardware.sim.tags import detection_cells, tag_bitmap
 from armlab.kinematics.arm_shape import arm_solids
 from armlab.kinematics.geometry import RX200, ArmGeometry
@@ -233,9 +237,16 @@ def _posed(local, T: np.ndarray, albedo, label: int) -> Mesh:
 
 @lru_cache(maxsize=4096)
 def object_mesh(obj) -> Mesh:
-    """World mesh of one ``SimObject`` (cached per object value)."""
+    """World mesh of one ``SimObject`` (cached per object value); a prop is drawn part by part (``props.parts``)."""
+    from armlab.hardware.sim import props
+
+    label = LABEL_OBJECT + int(obj.id)
+    if obj.kind in props.PROP_KINDS:
+        T = obj.pose()
+        return Mesh.join(_posed(_solid_mesh(p.shape, p.half_extents), T @ p.pose, world_model.COLOR_BGR[p.color], label)
+                         for p in props.parts(obj))
     local = local_mesh(obj.kind, tuple(obj.dims))
-    return _posed(local, obj.pose(), world_model.COLOR_BGR[obj.color], LABEL_OBJECT + int(obj.id))
+    return _posed(local, obj.pose(), world_model.COLOR_BGR[obj.color], label)
 
 
 def arm_mesh(joints, gripper_mm: float, geometry: ArmGeometry = RX200) -> Mesh:
@@ -374,11 +385,22 @@ class _Rasteriser:
 # ---------------------------------------------------------------------------------------------- textures
 
 
+def _paint_band(texture: np.ndarray, start: float, stop: float, bgr) -> None:
+    """Paint the columns ``start`` … ``stop`` (texel boundaries, fractional) of a texture view (rows × columns × 3,
+    in place) in ``bgr``: whole columns wholly, the column at either end in the share of it the band covers."""
+    first, last = math.ceil(start), math.floor(stop)
+    texture[:, first:last] = bgr
+    for index, share in ((first - 1, first - start), (last, stop - last)):
+        if share > 0 and 0 <= index < texture.shape[1]:
+            blend = (1.0 - share) * texture[:, index].astype(np.float32) + share * np.asarray(bgr, np.float32)
+            texture[:, index] = np.round(blend).astype(np.uint8)
+
+
 def board_texture(board) -> tuple[np.ndarray, np.ndarray]:
     """The board's top-down texture (BGR, ``BOARD_PX_PER_MM``, row 0 at y_max) and T_world_texture-centre.
 
-    Draws the surface, the grid lines the ``BoardSpec`` lists (each spanning the grid's extent) and the dark
-    mount area around the arm's base.
+    Draws the surface, the grid lines the ``BoardSpec`` lists (each spanning the grid's extent; a texel a line
+    covers in part takes its colour in part) and the dark mount area around the arm's base.
     """
     s = 1.0 / BOARD_PX_PER_MM
     cols, rows = round((board.x_max - board.x_min) / s), round((board.y_max - board.y_min) / s)
@@ -397,9 +419,10 @@ def board_texture(board) -> tuple[np.ndarray, np.ndarray]:
     rows_spanned = slice(row(board.grid_y_max + half), row(board.grid_y_min - half))
     cols_spanned = slice(col(board.grid_x_min - half), col(board.grid_x_max + half))
     for x in board.vertical_lines():
-        tex[rows_spanned, col(x - half) : col(x + half)] = board.line_bgr
+        _paint_band(tex[rows_spanned], (x - half - board.x_min) / s, (x + half - board.x_min) / s, board.line_bgr)
     for y in board.horizontal_lines():
-        tex[row(y + half) : row(y - half), cols_spanned] = board.line_bgr
+        _paint_band(tex[:, cols_spanned].swapaxes(0, 1), (board.y_max - y - half) / s, (board.y_max - y + half) / s,
+                    board.line_bgr)
     tex[row(board.mount_y[1]) : row(board.mount_y[0]), col(board.mount_x[0]) : col(board.mount_x[1])] = (
         board.mount_bgr
     )
@@ -447,27 +470,57 @@ def _depth_gain(model: CameraModel, scale: float, tilt_deg) -> np.ndarray:
     return (scale * (1.0 + about_x * yn - about_y * xn)).astype(np.float32)
 
 
+@lru_cache(maxsize=4096)
+def _look_mesh(obj, look: StationLook) -> Mesh:
+    """``object_mesh(obj)`` with the faces of the object's own colour in the look's colour for that block, shaded
+    by the look (parts of other colours, a prop's, are kept)."""
+    mesh = object_mesh(obj)
+    albedo = look.block_albedo(obj.color, obj.id)
+    if albedo is None:
+        return mesh
+    ratio = mesh.colors / np.maximum(np.asarray(world_model.COLOR_BGR[obj.color], float), 1e-9)
+    own = np.ptp(ratio, axis=1) < 1e-9
+    colors = mesh.colors.copy()
+    colors[own] = look.face_shade(mesh.normals[own, 2])[:, None] * albedo
+    return replace(mesh, colors=colors)
+
+
 class Renderer:
     """Renders a ``World`` and the arm for one ``CameraModel``; caches the static scene between frames.
 
-    ``noise`` switches colour noise, depth noise and dropouts; ``lighting`` the seeded lighting variation
-    (global gain, gradient, colour temperature, vignette). Reported depth is
+    ``look`` (a ``StationLook``; None: ``StationLook.ideal()``, the simulator's own) sets the board, table,
+    light, block colours and shading and the depth sensor's noise, holes, blur, tilt, bias and registration.
+    ``noise`` switches colour noise, depth noise and dropouts; ``lighting`` the look's light, or where the look
+    leaves it to the renderer, the seeded lighting variation (global gain, gradient, colour temperature,
+    vignette); the look's tilt and bias add to ``depth_tilt_deg`` and ``depth_bias_mm``. Reported depth is
     ``z · depth_scale · (1 + tan ω_x · yₙ − tan ω_y · xₙ) + depth_bias_mm`` (mm, before noise and rounding), with
     ``depth_tilt_deg`` = (ω_x, ω_y): the depth cloud turned against the colour camera, as real RealSense
     cameras show it (1–3°). ``static_renders`` counts how often the static scene was drawn.
     """
 
     def __init__(self, model: CameraModel | None = None, *, noise: bool = True, lighting: bool = True,
-                 depth_bias_mm: float = 0.0, depth_scale: float = 1.0, depth_tilt_deg=(0.0, 0.0), seed: int = 0):
+                 depth_bias_mm: float = 0.0, depth_scale: float = 1.0, depth_tilt_deg=(0.0, 0.0), seed: int = 0,
+                 look: StationLook | None = None):
         self.model = model or lab_camera()
-        self.noise, self.depth_bias_mm, self.depth_scale = noise, float(depth_bias_mm), float(depth_scale)
-        self._depth_gain = _depth_gain(self.model, self.depth_scale, depth_tilt_deg)
+        self.look = look = look or StationLook.ideal()
+        self.noise, self.depth_scale = noise, float(depth_scale)
+        self.depth_bias_mm = float(depth_bias_mm) + look.depth_bias_mm
+        tilt = tuple(float(a) + b for a, b in zip(depth_tilt_deg, look.depth_tilt_deg, strict=True))
+        self._depth_gain = _depth_gain(self.model, self.depth_scale, tilt)
         self.static_renders = 0
         self._raster = _Rasteriser(self.model)
         self._rng = np.random.default_rng(seed)
-        self._gain = _lighting(self.model, np.random.default_rng(seed) if lighting else None)
+        if look.light_gradient is None:
+            self._gain = _lighting(self.model, np.random.default_rng(seed) if lighting else None)
+        else:
+            self._gain = look_fields.light_field(self.model, look) if lighting else _lighting(self.model, None)
+        self._face_texture = look_fields.face_texture(look, self.model)
+        self._edge_keep = look_fields.edge_keep(look, self.model)
+        self._registration = look_fields.registration_maps(self.model, look.registration_share) \
+            if look.registration_share else None
         self._board_key = None
         self._board: _Buffers | None = None
+        self._board_gain: np.ndarray | None = None
         self._static: _Buffers | None = None
         self._static_set: frozenset = frozenset()
         self._version = None
@@ -476,9 +529,33 @@ class Renderer:
         self._maps = self._distortion_maps() if self.model.distorted else None
         if noise:
             H, W = self.model.height, self.model.width
-            pool = self._rng.normal(size=(H + NOISE_MARGIN, W + NOISE_MARGIN, 3)) * COLOR_NOISE
+            pool = self._rng.normal(size=(H + NOISE_MARGIN, W + NOISE_MARGIN, 3)) * look.color_noise
             self._color_noise = (np.clip(pool, 0, 255).astype(np.uint8), np.clip(-pool, 0, 255).astype(np.uint8))
             self._depth_noise = self._rng.normal(size=(H + NOISE_MARGIN, W + NOISE_MARGIN)).astype(np.float32)
+            if look.depth_noise_px > 0:
+                blurred = cv2.GaussianBlur(self._depth_noise, (0, 0), look.depth_noise_px)
+                self._depth_noise = blurred / np.float32(blurred.std())
+
+    def _object_mesh(self, obj) -> Mesh:
+        return _look_mesh(obj, self.look) if self.look.block_colors else object_mesh(obj)
+
+    def _board_spec(self, board):
+        """The world's board with the look's colours and line width where the look gives them."""
+        look = self.look
+        changes = {"board_bgr": look.board_bgr, "line_bgr": look.line_bgr, "line_width_mm": look.line_width_mm}
+        changes = {k: tuple(int(round(c)) for c in v) if isinstance(v, tuple) else v
+                   for k, v in changes.items() if v is not None}
+        return replace(board, **changes) if changes else board
+
+    def _static_gain(self, labels: np.ndarray) -> np.ndarray | None:
+        """The look's texture over a static scene (H×W float32; None: none): the board's mottle and the table's
+        grain where they still show, the blocks' shading and highlights on the objects."""
+        if self._board_gain is None and self._face_texture is None:
+            return None
+        gain = np.ones(labels.shape, np.float32) if self._board_gain is None else self._board_gain.copy()
+        if self._face_texture is not None:
+            np.copyto(gain, self._face_texture, where=labels >= LABEL_OBJECT)
+        return gain
 
     def _distortion_maps(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """For every distorted output pixel, the ideal-image pixel it shows, as fixed-point ``cv2.remap`` maps:
@@ -495,9 +572,14 @@ class Renderer:
         key = world.board
         if self._board is None or key != self._board_key:
             buf = _Buffers(self.model.height, self.model.width)
-            self._raster.draw_plane(buf, transform(translation=(0.0, 0.0, TABLE_Z)), TABLE_BGR, LABEL_TABLE)
-            tex, T_board = board_texture(world.board)
+            look, board = self.look, world.board
+            grain = look_fields.table_grain(look, self.model, board, self._gain)
+            table_bgr = look_fields.table_bgr(look, self.model, board, self._gain, grain)
+            self._raster.draw_plane(buf, transform(translation=(0.0, 0.0, look.table_z_mm)), table_bgr, LABEL_TABLE)
+            tex, T_board = board_texture(self._board_spec(board))
             self._raster.draw_texture(buf, T_board, tex, 1.0 / BOARD_PX_PER_MM, LABEL_BOARD)
+            self._board_gain = look_fields.surface_gain(look, self.model, board, buf.labels == LABEL_BOARD,
+                                                        buf.labels == LABEL_TABLE, grain)
             self._board, self._board_key = buf, key
         return self._board
 
@@ -524,12 +606,15 @@ class Renderer:
 
     def _render_static(self, world, objects: set) -> None:
         buf = self._board_layer(world).copy()
-        self._raster.draw_mesh(buf, Mesh.join(object_mesh(obj) for obj in objects))
+        self._raster.draw_mesh(buf, Mesh.join(self._object_mesh(obj) for obj in objects))
         for tag in world.tags:
             tex, cells_per_texel = tag_texture(tag.id)
             mm_per_texel = tag.size_mm / detection_cells() * cells_per_texel
             self._raster.draw_texture(buf, tag_pose(tag), tex, mm_per_texel, LABEL_TAG + tag.id, 0.5)
         lit = cv2.multiply(buf.color, self._gain, dtype=cv2.CV_32F)
+        texture = self._static_gain(buf.labels)
+        if texture is not None:
+            lit *= texture[..., None]
         buf.color = np.clip(lit, 0, 255).astype(np.uint8)
         self._static, self._static_set = buf, frozenset(objects)
         self.static_renders += 1
@@ -538,13 +623,18 @@ class Renderer:
         """A frame of ``world`` with the arm at ``joints`` (5, rad) and ``gripper_mm`` between the fingers."""
         static, objects, moving = self.static_scene(world)
         buf = static.copy()
-        mesh = Mesh.join([*(object_mesh(obj) for obj in moving), arm_mesh(joints, gripper_mm, world.geometry)])
+        mesh = Mesh.join([*(self._object_mesh(obj) for obj in moving), arm_mesh(joints, gripper_mm, world.geometry)])
         self._raster.draw_mesh(buf, mesh, self._gain)
+        if moving and self._face_texture is not None:
+            drawn = (buf.labels >= LABEL_OBJECT) & (buf.labels != static.labels)
+            look_fields.shade(buf.color, self._face_texture, drawn)
         if self._maps is not None:
             whole, fraction, nearest = self._maps
             buf.color = cv2.remap(buf.color, whole, fraction, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
             buf.depth = cv2.remap(buf.depth, nearest, None, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
             buf.labels = cv2.remap(buf.labels, nearest, None, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
+        if self._registration is not None:
+            buf.depth = cv2.remap(buf.depth, *self._registration, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
         color = self._add_color_noise(buf.color) if self.noise else buf.color
         return RenderResult(color, self._sense_depth(buf.depth), buf.labels, self.model.K.copy(),
                             np.asarray(self.model.distortion, float).copy(), self.model.T_world_camera.copy(),
@@ -561,19 +651,26 @@ class Renderer:
         return cv2.subtract(cv2.add(color, plus[window]), minus[window])
 
     def _sense_depth(self, z: np.ndarray) -> np.ndarray:
-        """Camera z (float32 mm, inf = nothing) → RealSense-like uint16 mm with bias, scale, noise and holes."""
+        """Camera z (float32 mm, inf = nothing) → RealSense-like uint16 mm with blur, bias, scale, noise and
+        holes."""
+        look = self.look
         finite = np.isfinite(z)
         z = np.where(finite, z, 0.0).astype(np.float32)
-        holes = cv2.morphologyEx(z, cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > DEPTH_EDGE_MM
+        holes = ~finite
+        if look.edge_hole_px > 0:
+            band = cv2.morphologyEx(z, cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > DEPTH_EDGE_MM
+            holes |= band if self._edge_keep is None else band & self._edge_keep
+        if look.depth_edge_blur_px > 0:
+            z = cv2.GaussianBlur(z, (0, 0), look.depth_edge_blur_px)
         d = cv2.multiply(z, self._depth_gain) + np.float32(self.depth_bias_mm)
         if self.noise:
-            sigma = cv2.multiply(z, z, scale=DEPTH_NOISE_AT_1M * 1e-6)
+            sigma = cv2.multiply(z, z, scale=look.depth_noise_at_1m_mm * 1e-6)
             d = cv2.add(d, cv2.multiply(sigma, self._depth_noise[self._noise_window()]))
         d += 0.5
         np.clip(d, 0, 65535, out=d)
         depth = d.astype(np.uint16)
-        depth[holes | ~finite] = 0
+        depth[holes] = 0
         if self.noise:
-            n = int(DROPOUT_FRACTION * depth.size)
+            n = int(look.dropout_fraction * depth.size)
             depth.reshape(-1)[self._rng.integers(0, depth.size, size=n)] = 0
         return depth

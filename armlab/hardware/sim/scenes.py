@@ -6,6 +6,13 @@ levels. Every layout keeps objects apart (a finger gap between columns), off the
 and the spot below the gripper in the sleep pose, on the board and within the arm's reach (120–370 mm from the
 waist axis, 350 mm for stacks above two). Pre-stacked columns have the larger blocks at the bottom; each upper
 block is within 2 mm (in x and y) and 5° of the bottom one.
+
+Two options make an event layout more like a real one; both are off by default, and off they leave every layout
+exactly as it is: ``touching`` sets single cubes of one size side by side in rows of two or three (each touching
+the next, ``TOUCH_GAP_MM`` apart; every cube still follows the rules above), ``clutter`` adds cables
+across the board's corners and a tool near its edge beyond the arm's working region (``lab_scenes.edge_clutter``;
+the layout's own objects stay the same). ``make_scene`` also makes the lab scenes for vision
+(``lab_scenes.LAB_SCENES``).
 """
 
 from __future__ import annotations
@@ -29,6 +36,8 @@ COLUMN_GAP = 20.0
 """Free space (mm) between neighbouring columns, room for a finger."""
 TAG_CLEARANCE = 5.0
 """Free space (mm) between an object and a tag's printed square."""
+TOUCH_GAP_MM = 0.3
+"""Free space (mm) between pieces set side by side, touching."""
 STACK_JITTER_MM = 2.0
 STACK_JITTER_RAD = math.radians(5.0)
 SLEEP_TIP_XY = tuple(fk_pox(SLEEP)[:2, 3])
@@ -148,22 +157,43 @@ SCENES = {
 """Competition scenes by name; ``make_scene`` also knows ``checkpoint`` (level = stack height)."""
 
 
+CLUTTER_STREAM = 1
+"""Seeds the clutter's random numbers apart from the layout's, so that clutter leaves the layout as it is."""
+
+
 def scene_names() -> tuple[str, ...]:
     """Every name ``make_scene`` accepts."""
-    return (*SCENES, "checkpoint")
+    from armlab.hardware.sim.lab_scenes import LAB_SCENES  # deferred: lab_scenes builds on this module
+
+    return (*SCENES, "checkpoint", *LAB_SCENES)
 
 
-def make_scene(name: str, level: int = 1, seed: int = 0) -> list[SimObject]:
-    """The start layout of event ``name`` at ``level`` for ``seed`` (the same seed gives the same layout)."""
+def make_scene(name: str, level: int = 1, seed: int = 0, *, clutter: bool = False,
+               touching: bool = False) -> list[SimObject]:
+    """The start layout of event ``name`` at ``level`` for ``seed`` (the same seed gives the same layout), or a
+    checkpoint set-up or a lab scene; ``clutter`` and ``touching`` (event layouts only) as the module says."""
+    if name in SCENES:
+        event = SCENES[name]
+        if level not in event.levels:
+            raise ValueError(f"scene {name!r} has levels {event.levels}, not {level}")
+        rng = np.random.default_rng([seed, level, zlib.crc32(name.encode())])
+        objects = layout(event.spec(level, rng), rng, touching=touching)
+        if clutter:
+            from armlab.hardware.sim.lab_scenes import edge_clutter  # deferred: lab_scenes builds on this module
+
+            objects += edge_clutter(objects, np.random.default_rng([seed, level, zlib.crc32(name.encode()),
+                                                                    CLUTTER_STREAM]))
+        return objects
+    if clutter or touching:
+        raise ValueError(f"clutter and touching are options of the event layouts ({', '.join(SCENES)}), not of "
+                         f"{name!r}")
     if name == "checkpoint":
         return checkpoint_stacks((level,))[level]
-    if name not in SCENES:
-        raise ValueError(f"unknown scene {name!r}; choose one of {', '.join(scene_names())}")
-    event = SCENES[name]
-    if level not in event.levels:
-        raise ValueError(f"scene {name!r} has levels {event.levels}, not {level}")
-    rng = np.random.default_rng([seed, level, zlib.crc32(name.encode())])
-    return layout(event.spec(level, rng), rng)
+    from armlab.hardware.sim.lab_scenes import LAB_SCENES, lab_scene  # deferred: lab_scenes builds on this module
+
+    if name in LAB_SCENES:
+        return lab_scene(name, level, seed)
+    raise ValueError(f"unknown scene {name!r}; choose one of {', '.join(scene_names())}")
 
 
 def checkpoint_stacks(heights=CHECKPOINT_HEIGHTS) -> dict[int, list[SimObject]]:
@@ -239,13 +269,54 @@ def _allowed(x: float, y: float, r: float, tall: bool, region: str, board: Board
     return all(math.hypot(x - t.x, y - t.y) >= r + t.printed_mm / math.sqrt(2.0) + TAG_CLEARANCE for t in BOARD_TAGS)
 
 
-def layout(spec: SceneSpec, rng: np.random.Generator, board: BoardSpec | None = None) -> list[SimObject]:
-    """Place the columns of ``spec`` at random non-overlapping spots allowed by the rules; ids start at 1."""
+def _side_by_side(columns: list[list[Piece]], rng: np.random.Generator) -> list[list[list[Piece]]]:
+    """The columns in units placed together: single cubes of one size in rows of two or three (some stay
+    alone), everything else alone."""
+    units: list[list[list[Piece]]] = [[c] for c in columns if len(c) > 1 or c[0][0] != "cube"]
+    for size in ("large", "small"):
+        singles = [c for c in columns if len(c) == 1 and c[0][0] == "cube" and c[0][2] == size]
+        while singles:
+            n = min(len(singles), int(rng.choice((1, 2, 2, 3))))
+            units.append(singles[:n])
+            singles = singles[n:]
+    return units
+
+
+def _place_row(unit: list[list[Piece]], placed: list, spec: SceneSpec, rng: np.random.Generator,
+               board: BoardSpec) -> list[tuple[float, float, float, float]]:
+    """Spots (x, y, yaw, radius) for a row of single cubes side by side, each touching the next, every cube
+    allowed by the rules and ``COLUMN_GAP`` from the columns ``placed``."""
+    r = _column_radius(unit[0])
+    kind, _, size = unit[0][0]
+    pitch = default_dims(kind, size)[0] + TOUCH_GAP_MM
+    for _ in range(5000):
+        x, y = rng.uniform(board.x_min, board.x_max), rng.uniform(board.y_min, board.y_max)
+        yaw = rng.uniform(-math.pi / 4, math.pi / 4)
+        offsets = (np.arange(len(unit)) - (len(unit) - 1) / 2) * pitch
+        spots = [(x + k * math.cos(yaw), y + k * math.sin(yaw), yaw, r) for k in offsets]
+        if all(_allowed(sx, sy, r, False, spec.region, board)
+               and all(math.hypot(sx - px, sy - py) >= r + pr + COLUMN_GAP for px, py, pr in placed)
+               for sx, sy, _, _ in spots):
+            return spots
+    raise RuntimeError(f"no room for a row of {len(unit)} cubes in region {spec.region!r}")
+
+
+def layout(spec: SceneSpec, rng: np.random.Generator, board: BoardSpec | None = None,
+           touching: bool = False) -> list[SimObject]:
+    """Place the columns of ``spec`` at random non-overlapping spots allowed by the rules; ids start at 1. With
+    ``touching``, single cubes of one size go side by side in rows (module docstring)."""
     board = board or BoardSpec()
     columns = _columns(spec, rng)
     placed: list[tuple[float, float, float]] = []
     objects: list[SimObject] = []
-    for column in sorted(columns, key=len, reverse=True):
+    units = _side_by_side(columns, rng) if touching else [[c] for c in columns]
+    for unit in sorted(units, key=lambda u: len(u[0]), reverse=True):
+        if len(unit) > 1:
+            for (x, y, yaw, r), column in zip(_place_row(unit, placed, spec, rng, board), unit, strict=True):
+                placed.append((x, y, r))
+                objects += _stack(column, x, y, yaw, len(objects) + 1, jitter=None)
+            continue
+        column = unit[0]
         r = _column_radius(column)
         for _ in range(5000):
             x, y = rng.uniform(board.x_min, board.x_max), rng.uniform(board.y_min, board.y_max)

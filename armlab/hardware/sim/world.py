@@ -12,11 +12,25 @@ Shapes in that frame (``dims`` = (dx, dy, h)):
 - ``arch``: the box minus a half-cylinder of radius ``ARCH_CUT_RATIO``·dx/2 about the local y axis at z = 0
   (profile in x-z, extruded along y).
 - ``semicircle``: half-cylinder flat side down, radius h = dx/2, axis along local y (profile in x-z).
+- ``bar``: a long box like ``cube`` (e.g. 75 × 25 × 25 mm lying, or 25 × 25 × 75 standing), a wooden piece.
+- Props (``armlab.hardware.sim.props`` gives the parts they are drawn with): ``screwdriver`` and ``tape_measure``
+  (``TOOL_KINDS``), bounded by their box; ``cable``, a cord of diameter dx along ``path`` (points in the object
+  frame, its bottom at each point's z), bounded by the box round that path; ``hand``, a hand and forearm
+  reaching along local +x, its underside at the object's z.
 
 ``tilt`` is 0 for every object standing on its base. A toppled object lies on its side with tilt = π/2: its
 old top then faces the world direction (sin yaw, −cos yaw), horizontally, and its body spans world
 z − dy/2 … z + dy/2. ``pedestal`` is a grey box that carries an elevated AprilTag on its top face; it is drawn,
-supports things and is collided with, but never grasped nor pushed.
+supports things and is collided with, but never grasped nor pushed. Tools are treated like pedestals
+(``FIXED_KINDS``): what is let down on one rests on its box, a finger entering one is a collision, and it stays
+put. Cables and hands are scenery (``SCENERY_KINDS``): drawn and seen, but no part of the physics — nothing
+rests on them, they are never grasped, pushed or collided with (a block set on a cable rests on the board, the
+cord squashed under it). Colours: the six block colours, ``gray`` and the other colours real scenes hold
+(``cyan``, ``black``, ``pink``, ``white``) for any piece, ``skin`` and ``steel`` for props; a cube of a colour
+outside ``COLORS`` is not one of the six-colour blocks.
+
+**Time.** ``World.script`` moves scenery by a function of world time (a hand reaching in and withdrawing) and
+``World.add_at`` puts an object into the world at a given time; both happen at the first ``step`` from then on.
 
 **Physics** (``World.step``, fed with the servos' encoder angles) is just enough for pick and place:
 
@@ -43,9 +57,11 @@ bounding heights; objects do not slide, bounce or roll once at rest.
 
 from __future__ import annotations
 
+import bisect
 import math
 import threading
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import cached_property
 
@@ -67,13 +83,25 @@ COLOR_BGR = {
     "blue": (102, 53, 13),
     "purple": (91, 59, 70),
     "gray": (150, 150, 150),
+    "cyan": (245, 215, 50),
+    "black": (28, 28, 30),
+    "pink": (150, 105, 235),
+    "white": (225, 228, 228),
+    "skin": (120, 150, 205),
+    "steel": (175, 172, 168),
 }
-"""Block albedos (BGR): the real blocks' top faces as the lab's cameras see them (the median over labelled real
+"""Albedos (BGR): the real blocks' top faces as the lab's cameras see them (the median over labelled real
 frames, white-balanced to a grey board of 120), divided by the renderer's light on a top face (0.91); ``gray`` is
-the pedestals'."""
+the pedestals'; ``cyan`` the light-blue pieces of real frames measured the same way, ``black``, ``pink`` and
+``white`` plausible painted wood, ``skin`` and ``steel`` for hands and tool shafts."""
 LARGE_MM = 38.0
 SMALL_MM = 25.0
-KINDS = ("cube", "cylinder", "triangle", "arch", "semicircle", "pedestal")
+TOOL_KINDS = ("screwdriver", "tape_measure")
+SCENERY_KINDS = ("cable", "hand")
+"""Drawn and seen, but no part of the physics (module docstring)."""
+FIXED_KINDS = ("pedestal", *TOOL_KINDS)
+"""Never grasped nor pushed; collided with and resting things on their box."""
+KINDS = ("cube", "cylinder", "triangle", "arch", "semicircle", "pedestal", "bar", *TOOL_KINDS, *SCENERY_KINDS)
 SIZES = ("large", "small")
 ARCH_CUT_RATIO = 44.0 / 64.0
 """Diameter of an arch's cut-out as a fraction of its width (it takes a semicircle of the same size class)."""
@@ -89,7 +117,9 @@ def default_dims(kind: str, size: str = "large") -> tuple[float, float, float]:
     """Default (dx, dy, h) in mm of an object of ``kind`` and ``size``.
 
     A cylinder's top is a small cube's face and it is twice as tall, so from above it looks like a small cube.
-    An arch with a semicircle in its cut-out forms a dx × h rectangle in its x-z profile.
+    An arch with a semicircle in its cut-out forms a dx × h rectangle in its x-z profile. A bar is two large or
+    three small cube edges long. A tape measure's box holds its case and 100 mm of blade; a cable's dims are its
+    cord's diameter.
     """
     edge = LARGE_MM if size == "large" else SMALL_MM
     if kind == "cube":
@@ -105,12 +135,23 @@ def default_dims(kind: str, size: str = "large") -> tuple[float, float, float]:
         return (diameter, edge, diameter / 2.0)
     if kind == "pedestal":
         return (80.0, 80.0, 100.0)
+    if kind == "bar":
+        return (2.0 * edge, edge, edge) if size == "large" else (3.0 * edge, edge, edge)
+    if kind == "screwdriver":
+        return (200.0, 28.0, 28.0)
+    if kind == "tape_measure":
+        return (170.0, 70.0, 35.0)
+    if kind == "cable":
+        return (6.0, 6.0, 6.0)
+    if kind == "hand":
+        return (420.0, 95.0, 60.0)
     raise ValueError(f"unknown object kind {kind!r}; expected one of {KINDS}")
 
 
 @dataclass(frozen=True)
 class SimObject:
-    """One object on the board (module docstring gives the shapes): pose in world mm and rad, dims in mm."""
+    """One object on the board (module docstring gives the shapes): pose in world mm and rad, dims in mm;
+    ``path`` only for a cable (points in the object frame, mm)."""
 
     id: int
     kind: str
@@ -122,6 +163,7 @@ class SimObject:
     yaw: float
     dims: tuple[float, float, float]
     tilt: float = 0.0
+    path: tuple[tuple[float, float, float], ...] = ()
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -130,6 +172,8 @@ class SimObject:
             raise ValueError(f"object {self.id}: unknown colour {self.color!r}; expected one of {tuple(COLOR_BGR)}")
         if self.size not in SIZES:
             raise ValueError(f"object {self.id}: unknown size {self.size!r}; expected one of {SIZES}")
+        if (self.kind == "cable" and len(self.path) < 2) or (self.kind != "cable" and self.path):
+            raise ValueError(f"object {self.id}: a cable needs a path of at least two points, other kinds none")
 
     def pose(self) -> np.ndarray:
         """``T_world_object`` (4×4): Trans(x, y, z) · Rz(yaw) · Rx(tilt)."""
@@ -141,13 +185,23 @@ class SimObject:
 
     @property
     def fixed(self) -> bool:
-        """A pedestal stays put: it is never grasped nor pushed."""
-        return self.kind == "pedestal"
+        """A pedestal, a tool or scenery stays put: it is never grasped nor pushed."""
+        return self.kind in FIXED_KINDS or self.scenery
+
+    @property
+    def scenery(self) -> bool:
+        """A cable or a hand: seen, but no part of the physics."""
+        return self.kind in SCENERY_KINDS
 
     @cached_property
     def corners(self) -> np.ndarray:
         """The 8 corners of the object's bounding box in world coordinates (8×3, mm)."""
         dx, dy, h = self.dims
+        if self.kind == "cable":
+            path = np.asarray(self.path, float)
+            lo, hi = path.min(axis=0) - (dx / 2, dx / 2, 0.0), path.max(axis=0) + (dx / 2, dx / 2, dx)
+            local = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+            return (self.pose() @ local.T).T[:, :3]
         local = np.array([[sx * dx / 2, sy * dy / 2, z, 1.0] for sx in (-1, 1) for sy in (-1, 1) for z in (0.0, h)])
         if self.kind == "triangle":
             local[:, 1] += dy / 6.0
@@ -165,9 +219,10 @@ class SimObject:
 
     @cached_property
     def footprint(self) -> np.ndarray:
-        """The object's outline seen from above, a convex polygon (N×2 world mm, counter-clockwise)."""
+        """The object's outline seen from above, a convex polygon (N×2 world mm, counter-clockwise); for a cable,
+        the rectangle round its path."""
         dx, dy, _ = self.dims
-        if self.upright:
+        if self.upright and self.kind != "cable":
             if self.kind == "cylinder":
                 a = np.linspace(0.0, 2.0 * math.pi, 24, endpoint=False)
                 local = np.column_stack([dx / 2 * np.cos(a), dy / 2 * np.sin(a)])
@@ -549,6 +604,8 @@ class World:
         self._play = np.zeros(5)
         self._last_q: np.ndarray | None = None
         self._last_inputs: tuple | None = None
+        self._scripts: dict[int, Callable[[float], SimObject | None]] = {}
+        self._arrivals: list[tuple[float, int, SimObject]] = []
         for obj in objects:
             self.add(obj)
 
@@ -615,6 +672,38 @@ class World:
             self._version += 1
             return obj
 
+    def script(self, object_id: int, pose_at: Callable[[float], SimObject | None]) -> None:
+        """From the next ``step`` on, scenery ``object_id`` is ``pose_at(now)`` (world time s): the object it
+        returns (a cable or hand of that id), or nothing when it returns None. Replaces an earlier script of that
+        id."""
+        with self._lock:
+            self._scripts[object_id] = pose_at
+
+    def add_at(self, obj: SimObject, time: float) -> None:
+        """Put ``obj`` into the world as it is at the first ``step`` at or after world time ``time`` (s)."""
+        with self._lock:
+            bisect.insort(self._arrivals, (float(time), obj.id, obj), key=lambda a: a[:2])
+
+    def _run_timeline(self, now: float) -> None:
+        """Add the objects due by ``now`` and pose the scripted scenery."""
+        while self._arrivals and self._arrivals[0][0] <= now:
+            self.add(self._arrivals.pop(0)[2])
+        for object_id, pose_at in self._scripts.items():
+            obj = pose_at(now)
+            if obj is None:
+                if self._objects.pop(object_id, None) is not None:
+                    self._version += 1
+            elif self._objects.get(object_id) != obj:
+                if obj.id != object_id or not obj.scenery:
+                    raise ValueError(f"the script of object {object_id} gave {obj.kind} {obj.id}; scripts move "
+                                     f"scenery ({', '.join(SCENERY_KINDS)}) of their own id only")
+                self._objects[object_id] = obj
+                self._version += 1
+
+    def _bodies(self) -> list[SimObject]:
+        """The objects physics acts on: all but scenery."""
+        return [o for o in self._objects.values() if not o.scenery]
+
     # --- the arm as the world sees it ----------------------------------------------------------------------------
 
     def payload(self) -> float:
@@ -655,11 +744,12 @@ class World:
 
     def step(self, q_encoder, gripper_angle: float, now: float) -> None:
         """Advance the physics to virtual time ``now`` (s) for the servos' present joint angles (rad) and the
-        gripper servo angle (rad). Nothing moves by itself, so a step with the same inputs as the last one (and
-        no edits since) does nothing."""
+        gripper servo angle (rad). Nothing moves by itself but scripted scenery and scheduled arrivals (run
+        first), so a step with the same inputs as the last one (and no edits since) does nothing."""
         q = np.asarray(q_encoder, dtype=float)
         opening = opening_from_angle(gripper_angle)
         with self._lock:
+            self._run_timeline(now)
             inputs = (q.tobytes(), float(gripper_angle), self._version)
             if inputs == self._last_inputs:
                 return
@@ -702,7 +792,7 @@ class World:
         candidate = self._objects.get(self._candidate) if self._candidate is not None else None
         if candidate is None or not (between_faces(candidate, tip, f)
                                      and offset_along(candidate, tip, f) <= opening / 2.0):
-            fitting = [obj for obj in self._objects.values()
+            fitting = [obj for obj in self._bodies()
                        if between_faces(obj, tip, f) and self._pads_clear(obj, tip, f, opening)]
             candidate = min(fitting, key=lambda obj: offset_along(obj, tip, f), default=None)
         self._candidate = candidate.id if candidate else None
@@ -747,7 +837,7 @@ class World:
         riders, frontier = [], [base]
         while frontier:
             below = frontier.pop()
-            for obj in self._objects.values():
+            for obj in self._bodies():
                 if (
                     obj.id != base.id
                     and obj not in riders
@@ -799,7 +889,7 @@ class World:
         """
         ceiling = obj.bottom + SETTLE_MM + 1.0 if ceiling is None else ceiling
         below = []
-        for other in self._objects.values():
+        for other in self._bodies():
             if other.id == obj.id or other.id in exclude or other.top > ceiling:
                 continue
             if obj.kind == "arch" and obj.upright and (_fits_under_arch(obj, other) or _seated(obj, other)):
@@ -817,7 +907,7 @@ class World:
     def _drop(self, obj: SimObject, now: float, exclude: set[int] = frozenset()) -> SimObject:
         """Let ``obj`` fall onto what is below it (an arch over a semicircle seating on it), then topple it if its
         centre of mass is not supported."""
-        seat = next((s for o in self._objects.values() if o.id not in exclude and (s := _seated(obj, o))), None)
+        seat = next((s for o in self._bodies() if o.id not in exclude and (s := _seated(obj, o))), None)
         if seat is not None:
             off = math.hypot(seat.x - obj.x, seat.y - obj.y)
             obj = seat
@@ -863,7 +953,7 @@ class World:
     def _settle(self, now: float) -> None:
         """Drop every object (lowest first) that has lost its support; what the gripper holds stays up."""
         carried = set(self._grip.offsets) if self._grip else set()
-        for oid in sorted(self._objects, key=lambda i: self._objects[i].bottom):
+        for oid in [o.id for o in sorted(self._bodies(), key=lambda o: o.bottom)]:
             obj = self._objects[oid]
             if oid in carried:
                 continue
@@ -887,7 +977,7 @@ class World:
             skip.add(self._candidate)
         pushed = False
         touching = set()
-        for oid in list(self._objects):
+        for oid in [o.id for o in self._bodies()]:
             obj = self._objects[oid]
             if oid in skip or np.min(np.hypot(points[:, 0] - obj.x, points[:, 1] - obj.y)) > obj.radius + 5.0:
                 continue
