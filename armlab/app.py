@@ -47,7 +47,9 @@ def _add_station_arguments(parser: argparse.ArgumentParser) -> None:
                         help="RealSense serial number or a .db3 recording (default: the first RealSense)")
     parser.add_argument("--scene", default="pick_n_sort:1", metavar="NAME[:LEVEL]",
                         help="simulated scene, e.g. line_em_up:2 (default pick_n_sort:1)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the simulated scene (default 0)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the simulated scene and station (default 0)")
+    parser.add_argument("--ideal-camera", action="store_true", help="simulated camera: clean rendering instead "
+                        "of a real station's look (board, light, block colours, depth artefacts)")
     parser.add_argument("--data-dir", metavar="DIR", help="where calibration, frames and recordings go "
                                                           "(default: the per-user data folder)")
     parser.add_argument("--board", metavar="NAME_OR_FILE", help="board layout: a name in resources/boards or a "

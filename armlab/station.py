@@ -127,10 +127,13 @@ def _assemble(clock, arm, camera, data_dir, workcell=None, board: BoardLayout = 
 
 
 def build_simulated_station(data_dir, scene=(), seed: int = 0, pace: float | None = None, imperfections=None,
-                            camera_options: dict | None = None, board: BoardLayout = DEFAULT_BOARD) -> Station:
+                            ideal_camera: bool = False, board: BoardLayout = DEFAULT_BOARD) -> Station:
     """A station on the built-in workcell holding ``scene`` (SimObjects), on a ``SimClock`` made here (the calling
-    thread takes part in it): at most ``pace`` simulated seconds per real second, or as fast as it goes (None)."""
+    thread takes part in it): at most ``pace`` simulated seconds per real second, or as fast as it goes (None).
+    Its camera shows a real station's look drawn by ``seed`` (``StationLook.sample``), or with ``ideal_camera``
+    the simulator's clean rendering."""
     from armlab.hardware.sim.camera import SimCamera
+    from armlab.hardware.sim.station_look import StationLook
     from armlab.hardware.sim.workcell import Workcell
     from armlab.sim_clock import SimClock
 
@@ -141,7 +144,7 @@ def build_simulated_station(data_dir, scene=(), seed: int = 0, pace: float | Non
     except BaseException:
         workcell.stop()
         raise
-    camera = SimCamera(workcell, seed=seed, **(camera_options or {}))
+    camera = SimCamera(workcell, seed=seed, look=StationLook.ideal() if ideal_camera else None)
     camera.start()
     return _assemble(clock, arm, camera, data_dir, workcell, board)
 

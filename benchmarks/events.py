@@ -1,4 +1,5 @@
-"""Every competition event at every level over many seeds on the simulated workcell (realistic arm errors).
+"""Every competition event at every level over many seeds on the simulated workcell (realistic arm errors, and
+each seed's camera a real station's look; ``--ideal-camera`` for the clean rendering).
 
 Prints, per event and level: runs fully successful (full points inside the time limit, and inside the target
 time where one is set), mean score out of the maximum, mean and worst time (simulated s), and for To the sky
@@ -7,6 +8,7 @@ with its seed and status. Exits non-zero when a run is not fully successful. ``-
 spinning on the CPU beside the runs: simulated time makes the results the same, only slower to come.
 
     python benchmarks/events.py [--seeds 20] [--events pick_n_sort,line_em_up] [--levels 1,2] [--busy 2]
+                                [--ideal-camera]
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ def main(argv=None) -> int:
     parser.add_argument("--events", default=",".join(EVENTS), help="comma-separated event names (default all)")
     parser.add_argument("--levels", default="1,2,3", help="comma-separated levels (default all)")
     parser.add_argument("--busy", type=int, default=0, help="CPU-bound processes to run beside (default 0)")
+    parser.add_argument("--ideal-camera", action="store_true", help="the clean simulated camera")
     args = parser.parse_args(argv)
     hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(args.busy)]
     try:
@@ -61,7 +64,7 @@ def _run(args) -> int:
                 continue
             results, began = [], time.perf_counter()
             for seed in range(args.seeds):
-                result = run_event(name, level, seed)
+                result = run_event(name, level, seed, ideal_camera=args.ideal_camera)
                 results.append(result)
                 if not _full(result):
                     print(f"    seed {seed}: {result['score']}/{result['max_score']} in {result['time_s']} s "

@@ -1,5 +1,6 @@
-"""``armlab event NAME --level L --seed S [--headless]``: run a competition event on the simulated workcell and
-print JSON with the score, the maximum, the time in simulated seconds and any failure.
+"""``armlab event NAME --level L --seed S [--headless] [--ideal-camera]``: run a competition event on the
+simulated workcell and print JSON with the score, the maximum, the time in simulated seconds and any failure.
+The camera shows a real station's look drawn by the seed; ``--ideal-camera`` renders it cleanly instead.
 
 Headless, the workcell's simulated time runs as fast as the computer goes and the run depends only on the event,
 level and seed: the same command gives the same result on any computer, however busy.
@@ -18,13 +19,15 @@ from armlab.tasks.events import EVENTS, score
 from armlab.tasks.session import start_up
 
 
-def run_event(name: str, level: int, seed: int, data_dir=None) -> dict:
-    """Run one event headless on a fresh simulated workcell; returns the result document."""
+def run_event(name: str, level: int, seed: int, data_dir=None, ideal_camera: bool = False) -> dict:
+    """Run one event headless on a fresh simulated workcell (its camera a real station's look drawn by ``seed``,
+    or clean with ``ideal_camera``); returns the result document."""
     if name not in EVENTS:
         raise KeyError(f"unknown event {name!r}; choose one of {', '.join(EVENTS)}")
     event = EVENTS[name]
     with tempfile.TemporaryDirectory() as scratch:
-        station = build_simulated_station(data_dir or scratch, scene=make_scene(name, level, seed), seed=seed)
+        station = build_simulated_station(data_dir or scratch, scene=make_scene(name, level, seed), seed=seed,
+                                          ideal_camera=ideal_camera)
         try:
             setup = station.machine.run("initialize", start_up(station), timeout=120.0)
             failure = "" if station.calibration is not None else setup
@@ -55,7 +58,7 @@ def _open_window(args) -> int | None:
     print(f"armlab: the window opens on the {args.name} level {args.level} layout; press its event button",
           file=sys.stderr)
     window_args = argparse.Namespace(sim=True, port=None, camera=None, scene=f"{args.name}:{args.level}",
-                                     seed=args.seed, data_dir=None)
+                                     seed=args.seed, data_dir=None, ideal_camera=args.ideal_camera)
     return startup.run(window_args)
 
 
@@ -64,7 +67,7 @@ def _handle(args) -> int:
         status = _open_window(args)
         if status is not None:
             return status
-    document = run_event(args.name, args.level, args.seed)
+    document = run_event(args.name, args.level, args.seed, ideal_camera=args.ideal_camera)
     json.dump(document, sys.stdout, indent=2)
     print()
     return 0 if not document["failure"] else 1
@@ -77,4 +80,6 @@ def add_event_parser(subparsers) -> None:
     parser.add_argument("--level", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--headless", action="store_true", help="no window: print the result only")
+    parser.add_argument("--ideal-camera", action="store_true",
+                        help="clean simulated camera instead of a real station's look (for debugging)")
     parser.set_defaults(handler=_handle)

@@ -49,7 +49,8 @@ STACK_CLEARANCE_MM = 60.0
 """How far (mm) a stack's spot should be from every distractor's centre."""
 RECTANGLE_CLEARANCE_MM = 90.0
 """How far (mm) the arch and semicircle rectangle's spot should be from every other piece's centre: two arches
-turned any way, 64 mm long, reach 74 mm."""
+turned any way, 64 mm long, reach 74 mm. At level 3 the six-high small stack keeps as far from the pieces still
+to be picked: in the image it leans ~25 mm outward and its blurred depth edges reach what stands beside it."""
 SKY_SAFE_HEIGHT = 8
 """From this many blocks up, To the sky stops at the first placement that goes wrong rather than risk the tower
 (the final tower is what scores); a way refused before anything moved is no risk: the block is set aside."""
@@ -201,10 +202,10 @@ def stack_em_high(station, level: int) -> Routine:
     """Rainbow stacks, red at the bottom, on the first of STACK_SPOTS clear of distractors (W24 Event 4); at L3
     the small stack, then the arches and semicircles as one rectangle on the spot a large stack would take."""
     planner, start = yield from _begin(station)
-    large = _first_clear(planner, STACK_SPOTS, lambda p: [p],
-                         RECTANGLE_CLEARANCE_MM if level == 3 else STACK_CLEARANCE_MM)
+    clearance = RECTANGLE_CLEARANCE_MM if level == 3 else STACK_CLEARANCE_MM
+    large = _first_clear(planner, STACK_SPOTS, lambda p: [p], clearance)
     spots = {"large": large, "small": _first_clear(planner, [p for p in STACK_SPOTS if p != large], lambda p: [p],
-                                                   STACK_CLEARANCE_MM)}
+                                                   clearance)}
     spare = buffer_spots(keep_out=[(x, y, 60.0) for x, y in spots.values()])
     deadline = start + EVENTS["stack_em_high"].time_limit_s
     yield from unstack(planner, spare, deadline)

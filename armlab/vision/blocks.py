@@ -309,11 +309,13 @@ def _block(c: Candidate, config: DetectionConfig, supports: list[Candidate], cal
 
 
 def _distractor(c: Candidate, kind: str, centre: tuple[float, float]) -> Distractor:
+    """A distractor at ``centre`` (the face's centre where the colour puts it); a semicircle at its body's
+    centre, moved as its face's was."""
     face = c.face
     x, y = centre
     outline = tuple((float(p[0]), float(p[1])) for p in face.outline[:: max(1, len(face.outline) // 32)])
     if kind == "semicircle" and c.body_centre is not None:
-        x, y = (float(v) for v in c.body_centre)
+        x, y = (float(v) for v in c.body_centre + (np.asarray(centre) - face.centre[:2]))
     along = c.ridge if kind == "semicircle" and c.ridge is not None else face.long_axis
     yaw = math.degrees(math.atan2(along[1], along[0]))
     yaw = yaw - 180.0 if yaw > 90.0 else yaw + 180.0 if yaw <= -90.0 else yaw

@@ -41,7 +41,9 @@ MAX_REGISTRATION_SCALE = 0.03
 """Largest registration of depth toward the image centre taken (a share of the distance from it; real: ~1 %)."""
 MIN_REGISTRATION_RADIUS_PX = 150.0
 """Faces nearer the principal point than this show too little of the registration to measure it."""
-MIN_REGISTRATION_FACES = 3
+TYPICAL_REGISTRATION = 0.016
+"""The registration real RealSense stations showed (1.3–1.8 % on five stations), taken as one more face's
+measurement: a frame with no face to measure it on is placed as a typical camera would show it."""
 SQUARE_CORNERS, SQUARE_FILL = 1.2, 0.82
 """A depth face this square (``corner_ratio``, ``core_fill``) needs no colour outline to be told from a disc (a
 cylinder's reads 1.0–1.06 and 0.7–0.8)."""
@@ -250,12 +252,13 @@ def _color_outline(face: Face, crop: Crop, index: int, placed: Registration, sha
     if shaped and shape is None:
         return None
     colour_rows, colour_cols = np.nonzero(seen)
+    depth_rows, depth_cols = np.nonzero(mask)
     outward = placed.outward
 
     def outer(c, r):
         return _quantile(c * outward[0] + r * outward[1], OUTER_PERCENTILE / 100.0)
 
-    shift = float(np.clip(outer(colour_cols + left, colour_rows + top) - outer(cols, rows), 0.0, MAX_REGISTRATION_PX))
+    shift = float(np.clip(outer(colour_cols, colour_rows) - outer(depth_cols, depth_rows), 0.0, MAX_REGISTRATION_PX))
     return shape, replace(placed, shift=shift)
 
 
@@ -303,14 +306,12 @@ class Registration:
 
 def registration_scale(registrations: list[Registration]) -> float:
     """The depth's registration toward the image centre (a share of a pixel's distance from the principal point)
-    that the faces of one frame show: the median over measured faces far enough out to show it, clamped to
-    ``MAX_REGISTRATION_SCALE``; 0 with fewer than ``MIN_REGISTRATION_FACES`` (a registered camera, the simulated
-    one, shows ~0)."""
+    that the faces of one frame show: the median over measured faces far enough out to show it and
+    ``TYPICAL_REGISTRATION`` (so a frame with few faces leans on what real cameras show), clamped to
+    ``MAX_REGISTRATION_SCALE``."""
     shares = [r.shift / r.radius for r in registrations if r.shift is not None
               and r.radius >= MIN_REGISTRATION_RADIUS_PX]
-    if len(shares) < MIN_REGISTRATION_FACES:
-        return 0.0
-    return float(np.clip(np.median(shares), 0.0, MAX_REGISTRATION_SCALE))
+    return float(np.clip(np.median([*shares, TYPICAL_REGISTRATION]), 0.0, MAX_REGISTRATION_SCALE))
 
 
 def _candidate(face: Face, crop: Crop, valid, maps: WorldMaps, config: DetectionConfig, principal: np.ndarray

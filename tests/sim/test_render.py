@@ -17,6 +17,7 @@ from armlab.hardware.sim.render import (
     lab_camera,
     lab_extrinsic,
 )
+from armlab.hardware.sim.station_look import StationLook
 from armlab.hardware.sim.tags import tag_bitmap
 from armlab.hardware.sim.workcell import ARM_SERVO_IDS, Workcell
 from armlab.hardware.sim.world import SimObject, World, default_dims
@@ -25,6 +26,10 @@ from armlab.kinematics.arm_shape import arm_solids
 from armlab.kinematics.geometry import SLEEP
 from armlab.kinematics.transforms import invert
 from armlab.vision.apriltags import TagDetector
+
+CLEAN = StationLook.ideal()
+"""The clean look: these tests check the renderer's geometry, labels and sensor model (the sampled stations'
+looks are checked in test_station_look.py)."""
 
 Q_AWAY = SLEEP
 """Arm folded over its base, clear of the test blocks and tags."""
@@ -56,7 +61,7 @@ def at(image: np.ndarray, uv) -> int | float:
 def clean():
     """A noise-free renderer (no lighting variation) and its frame of the test world with the arm away."""
     world = make_world()
-    renderer = Renderer(lab_camera(), noise=False, lighting=False)
+    renderer = Renderer(lab_camera(), noise=False, lighting=False, look=CLEAN)
     return world, renderer, renderer.render(world, Q_AWAY, 40.0)
 
 
@@ -76,7 +81,7 @@ def test_world_points_land_where_the_extrinsic_predicts(clean):
         uv, z = pixel(renderer.model, point)
         assert at(frame.labels, uv) == label
         assert abs(float(at(frame.depth, uv)) - z) <= 1.0
-    noisy = Renderer(lab_camera(), seed=3).render(world, Q_AWAY, 40.0)
+    noisy = Renderer(lab_camera(), seed=3, look=CLEAN).render(world, Q_AWAY, 40.0)
     uv, z = pixel(renderer.model, (-60.0, 420.0, 0.0))
     u, v = np.round(uv).astype(int)
     patch = noisy.depth[v - 3 : v + 4, u - 3 : u + 4].astype(float)
@@ -86,7 +91,7 @@ def test_world_points_land_where_the_extrinsic_predicts(clean):
 
 def test_board_tags_are_detected_at_their_projections():
     world = World()
-    renderer = Renderer(lab_camera(seed=5), seed=5)
+    renderer = Renderer(lab_camera(seed=5), seed=5, look=CLEAN)
     frame = renderer.render(world, Q_AWAY, 40.0)
     found = {d.id: d for d in TagDetector(quad_decimate=1.0).detect(frame.color)}
     assert sorted(found) == [1, 2, 3, 4]
@@ -137,7 +142,7 @@ def test_the_arm_appears_where_its_joints_put_it_and_follows_them(clean):
 
 def test_static_scene_is_cached_and_follows_moving_objects():
     world = make_world()
-    renderer = Renderer(lab_camera(), noise=False)
+    renderer = Renderer(lab_camera(), noise=False, look=CLEAN)
     renderer.render(world, Q_AWAY, 40.0)
     renderer.render(world, Q_AWAY + 0.05, 40.0)
     assert renderer.static_renders == 1
@@ -157,7 +162,7 @@ def test_static_scene_is_cached_and_follows_moving_objects():
 
 def test_depth_bias_and_scale_apply_as_stated(clean):
     world, _, frame = clean
-    biased = Renderer(lab_camera(), noise=False, lighting=False, depth_bias_mm=12.0, depth_scale=1.01)
+    biased = Renderer(lab_camera(), noise=False, lighting=False, depth_bias_mm=12.0, depth_scale=1.01, look=CLEAN)
     other = biased.render(world, Q_AWAY, 40.0)
     valid = (frame.depth > 0) & (other.depth > 0)
     expected = 1.01 * frame.depth[valid].astype(float) + 12.0
@@ -167,9 +172,9 @@ def test_depth_bias_and_scale_apply_as_stated(clean):
 
 def test_noise_free_rendering_is_deterministic_and_noise_is_not(clean):
     world, _, frame = clean
-    again = Renderer(lab_camera(), noise=False, lighting=False).render(world, Q_AWAY, 40.0)
+    again = Renderer(lab_camera(), noise=False, lighting=False, look=CLEAN).render(world, Q_AWAY, 40.0)
     assert np.array_equal(again.color, frame.color) and np.array_equal(again.depth, frame.depth)
-    noisy = Renderer(lab_camera(), seed=1)
+    noisy = Renderer(lab_camera(), seed=1, look=CLEAN)
     a, b = noisy.render(world, Q_AWAY, 40.0), noisy.render(world, Q_AWAY, 40.0)
     assert not np.array_equal(a.depth, b.depth)
     assert (a.depth == 0).mean() < 0.03
@@ -178,7 +183,7 @@ def test_noise_free_rendering_is_deterministic_and_noise_is_not(clean):
 def test_lens_distortion_moves_points_as_opencv_projects_them():
     model = CameraModel(distortion=np.array([0.12, -0.2, 0.001, 0.002, 0.0]), T_world_camera=invert(lab_extrinsic()))
     world = make_world()
-    frame = Renderer(model, noise=False).render(world, Q_AWAY, 40.0)
+    frame = Renderer(model, noise=False, look=CLEAN).render(world, Q_AWAY, 40.0)
     for obj in world.objects:
         uv, _ = model.project([(obj.x, obj.y, obj.dims[2] * 0.99)])
         assert at(frame.labels, uv[0]) == LABEL_OBJECT + obj.id
@@ -244,7 +249,7 @@ def test_props_and_bars_are_drawn_part_by_part_in_their_colours_at_their_heights
         props.hand(3, (300.0, 250.0), math.pi, 150.0, "gray"),
         SimObject(4, "bar", "cyan", "small", -50.0, 400.0, 0.0, 0.0, default_dims("bar", "small")),
     ]
-    renderer = Renderer(lab_camera(), noise=False, lighting=False)
+    renderer = Renderer(lab_camera(), noise=False, lighting=False, look=CLEAN)
     result = renderer.render(World(objects), Q_AWAY, 40.0)
     points = {
         "handle": (1, (-255.0, 300.0, 28.0)),

@@ -165,23 +165,24 @@ def test_block_faces_take_the_real_colours_shading_and_sides(stations):
     assert not problems, "\n".join(problems)
 
 
-def test_without_a_look_the_renderer_draws_the_ideal_look_unchanged():
-    """``look=None`` and ``StationLook.ideal()`` render the same pixels, depth and labels (noise, lighting
-    variation, lens distortion and a block moving included)."""
+def test_without_a_look_the_renderer_draws_the_station_its_seed_samples():
+    """``look=None`` renders as ``StationLook.sample(seed)`` does (noise, lighting variation, lens distortion and
+    a block moving included), and differs from the clean ``StationLook.ideal()``."""
     world_objects = BLOCKS[:3]
     distorted = CameraModel(distortion=np.array([0.12, -0.19, 0.004, 0.007, 0.0]),
                             T_world_camera=invert(lab_extrinsic(2)))
     for model, options in ((lab_camera(1), {"seed": 4}), (distorted, {"noise": False, "depth_bias_mm": 3.0})):
         frames = []
-        for look in (None, StationLook.ideal()):
+        for look in (None, StationLook.sample(options.get("seed", 0)), StationLook.ideal()):
             world = World(list(world_objects))
             renderer = Renderer(model, look=look, **options)
             first = renderer.render(world, SLEEP, 40.0)
             world.move(1, x=-100.0, y=120.0)
             frames.append((first, renderer.render(world, SLEEP, 40.0)))
-        for a, b in zip(*frames, strict=True):
+        for a, b in zip(frames[0], frames[1], strict=True):
             assert np.array_equal(a.color, b.color) and np.array_equal(a.depth, b.depth)
             assert np.array_equal(a.labels, b.labels)
+        assert not np.array_equal(frames[0][0].color, frames[2][0].color)
 
 
 def test_a_sampled_station_is_reproducible_and_its_blocks_keep_their_colour():

@@ -9,11 +9,16 @@ from armlab.errors import BadFileError, CalibrationError
 from armlab.hardware.sim.frames import ray_plane_points, simulated_frame
 from armlab.hardware.sim.render import LABEL_ARM, LABEL_BOARD, LABEL_OBJECT
 from armlab.hardware.sim.scenes import checkpoint_stacks
+from armlab.hardware.sim.station_look import StationLook
 from armlab.hardware.sim.world import BOARD_TAGS
 from armlab.kinematics.transforms import invert
 from armlab.vision.calibration import calibrate, load_calibration, save_calibration
 from armlab.vision.camera_model import sample_depth, undistort_pixels
 from armlab.vision.extrinsics import rotation_error_deg, solve_rigid
+
+CLEAN = StationLook.ideal()
+"""The clean simulated camera: these tests check the geometry against depth errors they set themselves, so no
+sampled station adds its own (the real frames' tests check calibration on real stations)."""
 
 DEPTH_ERRORS = {"depth_bias_mm": 7.0, "depth_tilt_deg": (-1.4, 0.8)}
 """The depth errors of a real station: an offset and the depth cloud tilted against the colour camera."""
@@ -27,7 +32,7 @@ def _pose_errors(cal, result):
 
 @pytest.mark.parametrize("camera_seed", [None, 11, 12, 13, 14])
 def test_extrinsic_within_a_millimetre_and_a_tenth_of_a_degree(camera_seed, tag_detector):
-    frame, result = simulated_frame(camera_seed=camera_seed, **DEPTH_ERRORS)
+    frame, result = simulated_frame(look=CLEAN, camera_seed=camera_seed, **DEPTH_ERRORS)
     cal = calibrate(frame, detector=tag_detector)
     translation, rotation = _pose_errors(cal, result)
     assert translation < 1.0
@@ -37,7 +42,7 @@ def test_extrinsic_within_a_millimetre_and_a_tenth_of_a_degree(camera_seed, tag_
 
 
 def test_rigid_transform_uses_every_tag_and_reports_its_errors(tag_detector):
-    frame, result = simulated_frame(**DEPTH_ERRORS)
+    frame, result = simulated_frame(look=CLEAN, **DEPTH_ERRORS)
     cal = calibrate(frame, method="rigid", detector=tag_detector)
     assert cal.method == "rigid" and cal.tags_used == (1, 2, 3, 4)
     assert cal.world_error_mm > 0 and cal.reprojection_error_px > 0
@@ -47,7 +52,7 @@ def test_rigid_transform_uses_every_tag_and_reports_its_errors(tag_detector):
 
 @pytest.mark.parametrize("camera_seed", [None, 21])
 def test_board_pixels_map_to_the_board_within_two_millimetres(camera_seed, tag_detector):
-    frame, result = simulated_frame(camera_seed=camera_seed, **DEPTH_ERRORS)
+    frame, result = simulated_frame(look=CLEAN, camera_seed=camera_seed, **DEPTH_ERRORS)
     cal = calibrate(frame, detector=tag_detector)
     """Each depth is the median of the 5×5 patch around the pixel, as the station's readouts take it."""
     vs, us = np.nonzero(result.labels[::7, ::7] == LABEL_BOARD)
@@ -63,7 +68,7 @@ def test_board_pixels_map_to_the_board_within_two_millimetres(camera_seed, tag_d
 def test_tops_of_stacks_up_to_six_blocks_within_two_millimetres(tag_detector):
     """The handout's checkpoint stacks, six large blocks high; top-face pixels with 5×5 median depth."""
     stacks = checkpoint_stacks()[6]
-    frame, result = simulated_frame(objects=stacks, camera_seed=5, **DEPTH_ERRORS)
+    frame, result = simulated_frame(look=CLEAN, objects=stacks, camera_seed=5, **DEPTH_ERRORS)
     cal = calibrate(frame, detector=tag_detector)
     depth_image = frame.depth_mm()
     tops = {}
@@ -86,7 +91,7 @@ def test_tops_of_stacks_up_to_six_blocks_within_two_millimetres(tag_detector):
 
 
 def test_world_to_pixel_to_world_round_trip(tag_detector):
-    frame, _ = simulated_frame()
+    frame, _ = simulated_frame(look=CLEAN)
     cal = calibrate(frame, detector=tag_detector)
     rng = np.random.default_rng(0)
     points = np.column_stack([rng.uniform(-400, 400, 50), rng.uniform(-150, 450, 50), rng.uniform(0, 250, 50)])
@@ -98,7 +103,7 @@ def test_world_to_pixel_to_world_round_trip(tag_detector):
 
 
 def test_birdseye_view_is_the_board_at_one_pixel_per_millimetre(tag_detector):
-    frame, result = simulated_frame()
+    frame, result = simulated_frame(look=CLEAN)
     cal = calibrate(frame, detector=tag_detector)
     view = cal.birdseye
     for x, y in [(-250.0, -25.0), (250.0, 275.0), (0.0, 150.0)]:
@@ -111,13 +116,13 @@ def test_birdseye_view_is_the_board_at_one_pixel_per_millimetre(tag_detector):
 
 
 def test_no_tags_names_the_missing_ids(tag_detector):
-    frame, _ = simulated_frame(tags=())
+    frame, _ = simulated_frame(look=CLEAN, tags=())
     with pytest.raises(CalibrationError, match=r"missing \[1, 2, 3, 4\]"):
         calibrate(frame, detector=tag_detector)
 
 
 def test_two_tags_are_not_enough(tag_detector):
-    frame, _ = simulated_frame(tags=BOARD_TAGS[:2])
+    frame, _ = simulated_frame(look=CLEAN, tags=BOARD_TAGS[:2])
     with pytest.raises(CalibrationError, match=r"seen \[1, 2\], missing \[3, 4\]"):
         calibrate(frame, detector=tag_detector)
 
@@ -127,7 +132,7 @@ def test_a_tag_hidden_by_the_arm_leaves_three(tag_detector):
     from armlab.kinematics.grasp import plan_grasp
 
     q = plan_grasp(250.0, -25.0, 30.0).q
-    frame, result = simulated_frame(joints=q)
+    frame, result = simulated_frame(look=CLEAN, joints=q)
     assert np.any(result.labels == LABEL_ARM)
     cal = calibrate(frame, detector=tag_detector)
     assert 2 not in cal.tags_used and len(cal.tags_used) == 3
@@ -136,7 +141,7 @@ def test_a_tag_hidden_by_the_arm_leaves_three(tag_detector):
 
 
 def test_wrong_intrinsics_are_caught_by_the_depth(tag_detector):
-    frame, _ = simulated_frame()
+    frame, _ = simulated_frame(look=CLEAN)
     wrong = frame.K.copy()
     wrong[0, 0] *= 1.15
     wrong[1, 1] *= 1.15
@@ -149,7 +154,7 @@ def test_wrong_intrinsics_are_caught_by_the_depth(tag_detector):
 def test_depth_all_zero_is_refused(tag_detector):
     from dataclasses import replace
 
-    frame, _ = simulated_frame()
+    frame, _ = simulated_frame(look=CLEAN)
     with pytest.raises(CalibrationError, match="depth image is empty"):
         calibrate(replace(frame, depth=np.zeros_like(frame.depth)), detector=tag_detector)
     detections = tag_detector.detect(frame.color)
@@ -160,7 +165,7 @@ def test_depth_all_zero_is_refused(tag_detector):
 
 
 def test_saved_calibration_loads_back_and_a_corrupt_file_is_left_alone(tmp_path, tag_detector):
-    frame, _ = simulated_frame()
+    frame, _ = simulated_frame(look=CLEAN)
     cal = calibrate(frame, detector=tag_detector)
     path = tmp_path / "calibration.json"
     save_calibration(path, cal)

@@ -27,8 +27,8 @@ GROUND_TRUTH_KEPT = 16
 class SimCamera(Camera):
     """A ``Camera`` over a ``Workcell``: ``fps`` frames per second of workcell-clock time.
 
-    ``model`` defaults to the lab camera; ``noise`` and ``seed`` go to the ``Renderer`` (lighting and noise), and
-    ``renderer_options`` (``depth_bias_mm``, ``depth_scale``, ``lighting``, …) too.
+    ``model`` defaults to the lab camera; ``noise`` and ``seed`` go to the ``Renderer`` (the station's look it
+    draws, its lighting and noise), and ``renderer_options`` (``look``, ``depth_bias_mm``, ``lighting``, …) too.
     """
 
     name = "simulated RealSense"

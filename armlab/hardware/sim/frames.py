@@ -16,12 +16,14 @@ def simulated_frame(objects=(), camera: CameraModel | None = None, camera_seed: 
                     look: StationLook | None = None, **renderer_options) -> tuple[Frame, RenderResult]:
     """A Frame of a world holding ``objects`` (arm at ``joints``) and the RenderResult it was made from.
 
-    ``camera`` defaults to the lab camera ``lab_camera(camera_seed)``; ``look`` is the station's look
-    (``StationLook.sample(seed)`` for a real station's; None: the simulator's own); ``renderer_options`` go to
+    ``camera`` defaults to the lab camera ``lab_camera(camera_seed)``; ``look`` is the station's look (None: a
+    real station's, ``StationLook.sample(camera_seed or 0)``, so that frames of one camera seed come from one
+    station whatever their noise ``seed``; ``StationLook.ideal()``: the clean look); ``renderer_options`` go to
     ``Renderer`` (``lighting``, ``depth_bias_mm``, ``depth_scale``).
     """
     world = World(objects=objects, tags=tags)
     model = camera or lab_camera(camera_seed)
+    look = look or StationLook.sample(camera_seed or 0)
     renderer = Renderer(model, noise=noise, seed=seed, look=look, **renderer_options)
     result = renderer.render(world, joints, gripper_mm)
     frame = Frame(result.color, result.depth, result.K, result.distortion, joints=np.asarray(joints, float),

@@ -6,8 +6,8 @@ camera coordinates, z = c / (n·r) with r = K⁻¹[u v 1]). The board and tags a
 ``cv2.warpPerspective``. The static scene (table, board, tags, objects) is cached on ``world.version``; a frame
 copies it, draws the arm (and any object that moved since the cache was made) with a depth test, applies lens
 distortion, then colour noise and the depth sensor's bias, scale, noise, edge holes and dropouts. A
-``StationLook`` (``station_look``) gives a real station's board, table, light, block colours and depth artefacts;
-without one the simulator's own look is drawn.
+``StationLook`` (``station_look``) gives a real station's board, table, light, block colours and depth artefacts:
+by default one drawn from the measured stations by the renderer's seed; ``StationLook.ideal()`` is the clean look.
 
 Units: mm and rad; pixel centres at integer coordinates (OpenCV). Depth is along the camera's z axis.
 Labels (uint16): ``LABEL_BOARD`` 0, ``LABEL_TABLE``, ``LABEL_ARM``, ``LABEL_TAG + tag id`` (the printed tag and
@@ -25,7 +25,7 @@ import numpy as np
 
 from armlab.hardware.sim import look_fields
 from armlab.hardware.sim import world as world_model
-from armlab.hardware.sim.station_look import StationLook
+from armlab.hardware.sim.station_look import RAMP_PER_BLUR, StationLook
 from armlab.hardware.sim.tags import detection_cells, tag_bitmap
 from armlab.kinematics.arm_shape import arm_solids
 from armlab.kinematics.geometry import RX200, ArmGeometry
@@ -485,10 +485,20 @@ def _look_mesh(obj, look: StationLook) -> Mesh:
     return replace(mesh, colors=colors)
 
 
+def _fattened(z: np.ndarray, blur_px: float) -> np.ndarray:
+    """Depth (float32 mm) with its edges blurred by a Gaussian of ``blur_px`` onto the far side only, as stereo
+    depth fattens near surfaces: a top face keeps its depth up to its edge, the surface beyond rises toward it
+    over the 10–90 % ramp (``station_look.RAMP_PER_BLUR`` × σ) and no farther (however high the jump)."""
+    reach = max(1, math.ceil(RAMP_PER_BLUR * blur_px))
+    nearest = cv2.erode(z, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * reach + 1, 2 * reach + 1)))
+    return np.maximum(np.minimum(z, cv2.GaussianBlur(z, (0, 0), blur_px)), nearest)
+
+
 class Renderer:
     """Renders a ``World`` and the arm for one ``CameraModel``; caches the static scene between frames.
 
-    ``look`` (a ``StationLook``; None: ``StationLook.ideal()``, the simulator's own) sets the board, table,
+    ``look`` (a ``StationLook``; None: ``StationLook.sample(seed)``, a real station's; ``StationLook.ideal()``
+    for the simulator's clean rendering) sets the board, table,
     light, block colours and shading and the depth sensor's noise, holes, blur, tilt, bias and registration.
     ``noise`` switches colour noise, depth noise and dropouts; ``lighting`` the look's light, or where the look
     leaves it to the renderer, the seeded lighting variation (global gain, gradient, colour temperature,
@@ -502,7 +512,7 @@ class Renderer:
                  depth_bias_mm: float = 0.0, depth_scale: float = 1.0, depth_tilt_deg=(0.0, 0.0), seed: int = 0,
                  look: StationLook | None = None):
         self.model = model or lab_camera()
-        self.look = look = look or StationLook.ideal()
+        self.look = look = look or StationLook.sample(seed)
         self.noise, self.depth_scale = noise, float(depth_scale)
         self.depth_bias_mm = float(depth_bias_mm) + look.depth_bias_mm
         tilt = tuple(float(a) + b for a, b in zip(depth_tilt_deg, look.depth_tilt_deg, strict=True))
@@ -661,7 +671,7 @@ class Renderer:
             band = cv2.morphologyEx(z, cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > DEPTH_EDGE_MM
             holes |= band if self._edge_keep is None else band & self._edge_keep
         if look.depth_edge_blur_px > 0:
-            z = cv2.GaussianBlur(z, (0, 0), look.depth_edge_blur_px)
+            z = _fattened(z, look.depth_edge_blur_px)
         d = cv2.multiply(z, self._depth_gain) + np.float32(self.depth_bias_mm)
         if self.noise:
             sigma = cv2.multiply(z, z, scale=look.depth_noise_at_1m_mm * 1e-6)

@@ -1,12 +1,13 @@
-"""``armlab sim-frame OUT_DIR [--scene NAME[:LEVEL]] [--seed S] [--count N] [--camera-seed C]``: simulated frame
-folders with their ground truth, to score block detection on as on real frames (``armlab score``).
+"""``armlab sim-frame OUT_DIR [--scene NAME[:LEVEL]] [--seed S] [--count N] [--camera-seed C] [--ideal-camera]``:
+simulated frame folders with their ground truth, to score block detection on as on real frames (``armlab score``).
 
 Writes N frame folders, one per scene seed S … S+N−1, named ``NAME_levelL_seedS``: the files "save frame"
 writes (``frame_folder.save_frame``: color.png, depth.png, camera.json, joints.json), ``truth.json`` computed
 from the world the frame was rendered from (``truth_labels.frame_truth``) and a SOURCE.md saying how it was
 made. All frames share one camera, the lab camera posed by seed C (default: its fixed pose), with the arm asleep;
-each frame's noise and lighting follow its scene seed. OUT_DIR must be new or empty: the folders are written into
-a hidden folder beside it, which becomes OUT_DIR only once every frame is written (and is removed on failure).
+each frame's noise and station look (``StationLook.sample``; clean with ``--ideal-camera``) follow its scene
+seed. OUT_DIR must be new or empty: the folders are written into a hidden folder beside it, which becomes OUT_DIR
+only once every frame is written (and is removed on failure).
 Prints one JSON document: the output folder and, per frame, its folder, seed and label counts.
 """
 
@@ -46,7 +47,8 @@ def _staging_folder(out: Path) -> Path:
                           "write to") from None
 
 
-def _source_text(folder: str, name: str, level: int, seed: int, camera_seed: int | None, result, truth) -> str:
+def _source_text(folder: str, name: str, level: int, seed: int, camera_seed: int | None, ideal_camera: bool,
+                 result, truth) -> str:
     from collections import Counter
 
     from armlab import __version__
@@ -62,7 +64,9 @@ def _source_text(folder: str, name: str, level: int, seed: int, camera_seed: int
         f"- Scene: `{name}` level {level}, seed {seed} (`make_scene({name!r}, {level}, {seed})`), "
         f"{len(result.objects)} objects: " + ", ".join(f"{n} × {k}" for k, n in sorted(kinds.items())) + ".",
         f"- Camera: {camera}; K fx {K[0, 0]:.1f}, fy {K[1, 1]:.1f}, cx {K[0, 2]:.1f}, cy {K[1, 2]:.1f}, distortion "
-        f"{[round(float(d), 5) for d in result.distortion]}; noise and lighting seed {seed}.",
+        f"{[round(float(d), 5) for d in result.distortion]}; noise seed {seed}.",
+        "- Look: the simulator's clean rendering (`--ideal-camera`)." if ideal_camera else
+        f"- Look: a real station's board, light, block colours and depth artefacts, `StationLook.sample({seed})`.",
         "- Arm: asleep; joints.json holds its joint angles (rad) and the gripper opening (mm).",
         f"- truth.json: computed from the simulated world, not by hand (see its labeller_notes): "
         f"{len(truth.pieces)} pieces, {cubes} of them six-colour cubes; calibration_ok {truth.calibration_ok}.",
@@ -71,12 +75,13 @@ def _source_text(folder: str, name: str, level: int, seed: int, camera_seed: int
 
 
 def write_sim_frames(out_dir, name: str = "lab_mixed", level: int = 1, seed: int = 0, count: int = 1,
-                     camera_seed: int | None = None) -> list[dict]:
+                     camera_seed: int | None = None, ideal_camera: bool = False) -> list[dict]:
     """Write ``count`` simulated frame folders into the new or empty ``out_dir`` (module docstring); returns a
     summary per frame. Raises ArmLabError (nothing written) for a bad scene, count or folder."""
     from armlab.hardware.frame_folder import save_frame
     from armlab.hardware.sim.frames import simulated_frame
     from armlab.hardware.sim.scenes import make_scene
+    from armlab.hardware.sim.station_look import StationLook
     from armlab.hardware.sim.truth_labels import frame_truth
     from armlab.vision.truth import save_truth
 
@@ -93,12 +98,14 @@ def write_sim_frames(out_dir, name: str = "lab_mixed", level: int = 1, seed: int
     summary = []
     try:
         for s, objects in zip(seeds, scenes, strict=True):
-            frame, result = simulated_frame(objects, camera_seed=camera_seed, seed=s)
+            look = StationLook.ideal() if ideal_camera else None
+            frame, result = simulated_frame(objects, camera_seed=camera_seed, seed=s, look=look)
             truth = frame_truth(result)
             sub = folder_name(name, level, s)
             save_frame(frame, staging / sub)
             save_truth(staging / sub, truth)
-            (staging / sub / "SOURCE.md").write_text(_source_text(sub, name, level, s, camera_seed, result, truth))
+            (staging / sub / "SOURCE.md").write_text(_source_text(sub, name, level, s, camera_seed, ideal_camera,
+                                                                  result, truth))
             summary.append({"folder": str(out / sub), "seed": s, "pieces": len(truth.pieces),
                             "cubes": sum(p.scored_cube for p in truth.pieces),
                             "calibration_ok": truth.calibration_ok})
@@ -120,7 +127,7 @@ def run_sim_frame(args: argparse.Namespace) -> int:
     from armlab.gui.startup import parse_scene
 
     name, level = parse_scene(args.scene)
-    frames = write_sim_frames(args.out_dir, name, level, args.seed, args.count, args.camera_seed)
+    frames = write_sim_frames(args.out_dir, name, level, args.seed, args.count, args.camera_seed, args.ideal_camera)
     json.dump({"out_dir": str(args.out_dir), "scene": name, "level": level, "frames": frames}, sys.stdout, indent=2)
     print()
     return 0
@@ -135,5 +142,7 @@ def add_sim_frame_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0, help="scene seed of the first frame (default 0)")
     parser.add_argument("--count", type=int, default=1, help="how many frames, seeds S, S+1, … (default 1)")
     parser.add_argument("--camera-seed", type=int, help="pose seed of the lab camera (default: its fixed pose)")
+    parser.add_argument("--ideal-camera", action="store_true",
+                        help="clean rendering instead of a real station's look (for debugging)")
     parser.set_defaults(handler=run_sim_frame)
     return parser

@@ -6,20 +6,21 @@ artefacts, as measured on real RealSense frames (``resources/sim/station_looks.j
 faces, depth, depth edges, colour noise) is a random mix of two measured frames' values, so it stays inside what
 real stations showed and its parts keep their real pairing (a board's B, G and R together); the light over the
 board (gradient, vignette and the mottle the light's fit leaves) is one measured frame's, since a mix of two
-could cancel their gradients into a board more even than any station's. Every block's colour is drawn from its colour's
-distribution over all measured faces, seeded by the look and the block's id. ``StationLook.ideal()`` is the
-simulator's own look (what ``Renderer`` draws without a look).
+could cancel their gradients into a board more even than any station's. Every block's colour is a mix of two
+measured faces of its colour, seeded by the look and the block's id. ``StationLook.ideal()`` is the simulator's
+clean look.
 
 The measured statistics become renderer parameters as follows: the depth noise's σ and correlation length become
 the σ and blur of Gaussian noise that, rounded to whole millimetres on a sloping board, reads them as measured
 (``depth_noise_model``), its σ at 1 m that σ over (d / 1 m)² (noise grows with the square of the distance d, the
 board's measured); the faces' texture's correlation length likewise becomes the blur that reads it under the
 colour noise (``face_texture_blur``); another correlation length L (the lag at which a slow variation correlates
-½) becomes a Gaussian blur σ = L / (2√ln 2); a depth edge's 10–90 % ramp r becomes a Gaussian blur σ = r / 2.563;
-a calibration's depth offset o becomes a depth bias of −o (the correction adds what the sensor reads short); the
-colour noise σ measured becomes the σ of the Gaussian the renderer draws in whole levels rounded toward zero that
-reads as σ; a face's brightness spread s and highlight p (98th percentile over median) become a shading σ of s
-and the highlight gain h for which 1 + s·N + h·max(M − 1, 0) has that p (``face_highlight``).
+½) becomes a Gaussian blur σ = L / (2√ln 2); a depth edge's 10–90 % ramp r becomes a one-sided Gaussian blur
+σ = r / 1.2816 (``RAMP_PER_BLUR``); a calibration's depth offset o becomes a depth bias of −o (the correction adds
+what the sensor reads short); the colour noise σ measured becomes the σ of the Gaussian the renderer draws in
+whole levels rounded toward zero that reads as σ; a face's brightness spread s and highlight p (98th percentile
+over median) become a shading σ of s and the highlight gain h for which 1 + s·N + h·max(M − 1, 0) has that p
+(``face_highlight``).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import cv2
@@ -42,8 +44,9 @@ QUANTISATION_VARIANCE_MM2 = 1.0 / 12.0
 NOISE_MODEL_ROUNDS = 2
 CORRELATION_PER_BLUR = 2.0 * math.sqrt(math.log(2.0))
 """Gaussian-blurred white noise of blur σ correlates ½ at a lag of this × σ."""
-RAMP_PER_BLUR = 2.563
-"""A step blurred by a Gaussian of σ rises from 10 % to 90 % over this × σ."""
+RAMP_PER_BLUR = 1.2816
+"""A depth step blurred as ``Renderer`` blurs it, by a Gaussian of σ onto the far side only (the near surface
+keeps its depth up to its edge: a stereo camera's foreground fattening), rises from 10 % to 90 % over this × σ."""
 PATCH_PX = 512
 PATCH_BORDER_PX = 45
 PATCH_SLOPE_MM_PER_PX = 0.1
@@ -56,14 +59,11 @@ UNIT_SAMPLES = np.random.default_rng(0).normal(size=(2, 20000))
 
 @dataclass(frozen=True)
 class BlockColor:
-    """One block colour over real top faces, as a share of the board's cells' colour channel by channel where
-    the face stands (its locally balanced colour over the balanced board's grey): mean and covariance (B, G, R),
-    and the box (low, high) every face measured lies in."""
+    """One block colour as real top faces showed it: each face's colour (B, G, R) as a share of the board's
+    cells' colour channel by channel where it stood (its locally balanced colour over the balanced board's
+    grey)."""
 
-    mean: tuple[float, float, float]
-    covariance: tuple[tuple[float, float, float], ...]
-    low: tuple[float, float, float]
-    high: tuple[float, float, float]
+    faces: tuple[tuple[float, float, float], ...]
 
 
 @dataclass(frozen=True)
@@ -83,9 +83,10 @@ class StationLook:
     with the square of the distance) blurred by ``depth_noise_px`` (σ, px; 0: independent pixels),
     ``dropout_fraction`` (pixels lost at random), ``edge_hole_px`` (0–2: the width of the band of holes along a
     depth jump of more than ``render.DEPTH_EDGE_MM``; 2 is a hole on each side), ``depth_edge_blur_px`` (σ of
-    the depth image's blur, px), ``depth_tilt_deg`` (ω_x, ω_y as ``Renderer`` takes them), ``depth_bias_mm``
-    (reported − true depth) and ``registration_share`` (the depth image drawn toward the principal point by this
-    share of each pixel's distance from it). ``seed`` seeds the look's own patterns and its blocks' colours.
+    the depth image's blur onto the far side of its edges, px), ``depth_tilt_deg`` (ω_x, ω_y as ``Renderer``
+    takes them), ``depth_bias_mm`` (reported − true depth) and ``registration_share`` (the depth image drawn
+    toward the principal point by this share of each pixel's distance from it). ``seed`` seeds the look's own
+    patterns and its blocks' colours.
     """
 
     seed: int
@@ -143,14 +144,11 @@ class StationLook:
     def sample(cls, seed: int, path: str | Path | None = None) -> StationLook:
         """A station drawn at random (reproducibly for ``seed``) from the measured looks (``path``, default the
         shipped ``resources/sim/station_looks.json``); raises BadFileError naming the file when it is missing or
-        not a valid looks document."""
-        path = Path(path or LOOKS_PATH)
-        document = load_looks(path)
-        try:
-            return cls._drawn(document, seed)
-        except (KeyError, TypeError, ValueError, IndexError, ZeroDivisionError) as error:
-            raise BadFileError(f"station looks {path} lack what a station is drawn from ({error!r}); measure them "
-                               "again with tools/measure_station_looks.py") from error
+        not a valid looks document. From the shipped looks, each seed's station is drawn once (it takes a few
+        tenths of a second)."""
+        if path is None:
+            return _shipped_sample(int(seed))
+        return _sample(seed, Path(path))
 
     @classmethod
     def _drawn(cls, document: dict, seed: int) -> StationLook:
@@ -190,7 +188,7 @@ class StationLook:
         noise_sigma, noise_blur = depth_noise_model(depth_sigma, correlation)
         registration, ramp, edge_holes = mix("depth.registration_share", "depth.edge_ramp_px", "depth.edge_holes_px")
         grey = float(document["balanced_grey"])
-        colors = tuple((name, _block_color(c, grey)) for name, c in sorted(document["block_colors"].items()))
+        colors = tuple((name, _block_color(document["faces"], name, grey)) for name in sorted(document["block_colors"]))
         level = float(np.mean([np.mean(c["raw_mean"]) for _, c in document["block_colors"].items()]))
         highlights = highlight_gain(texture, highlight)
         return cls(
@@ -208,22 +206,37 @@ class StationLook:
         )
 
     def block_albedo(self, color: str, object_id: int) -> np.ndarray | None:
-        """The top-face BGR (before the light) of block ``object_id`` of ``color`` at this station: drawn from
-        the colour's distribution (clipped to its measured box), the same for the block in every frame; None for
-        a colour the look does not hold."""
+        """The top-face BGR (before the light) of block ``object_id`` of ``color`` at this station: a random mix
+        of two real faces of that colour (so its hue and saturation stay between real blocks'), the same for the
+        block in every frame; None for a colour the look does not hold."""
         names = [name for name, _ in self.block_colors]
         if color not in names:
             return None
         index = names.index(color)
-        dist = self.block_colors[index][1]
+        faces = np.asarray(self.block_colors[index][1].faces)
         rng = np.random.default_rng([self.seed, int(object_id), index])
-        share = rng.multivariate_normal(dist.mean, np.asarray(dist.covariance), method="eigh")
-        return np.clip(share, dist.low, dist.high) * np.asarray(self.board_bgr)
+        a, b = faces[rng.integers(0, len(faces), size=2)]
+        weight = float(rng.uniform())
+        return ((1.0 - weight) * a + weight * b) * np.asarray(self.board_bgr)
 
     def face_shade(self, normal_z: np.ndarray) -> np.ndarray:
         """A face's brightness over a top face's, by the z of its world normal: ``side_shade`` for a side, 1 for
         a top, in between for a slope."""
         return self.side_shade + (1.0 - self.side_shade) * np.clip(normal_z, 0.0, 1.0)
+
+
+@lru_cache(maxsize=32)
+def _shipped_sample(seed: int) -> StationLook:
+    return _sample(seed, LOOKS_PATH)
+
+
+def _sample(seed: int, path: Path) -> StationLook:
+    document = load_looks(path)
+    try:
+        return StationLook._drawn(document, seed)
+    except (KeyError, TypeError, ValueError, IndexError, ZeroDivisionError) as error:
+        raise BadFileError(f"station looks {path} lack what a station is drawn from ({error!r}); measure them "
+                           "again with tools/measure_station_looks.py") from error
 
 
 def _bisect(function, target: float, low: float, high: float, steps: int = 50) -> float:
@@ -317,12 +330,11 @@ def _blend(a, b, weight: float):
     return float((1.0 - weight) * a + weight * b)
 
 
-def _block_color(doc: dict, grey: float) -> BlockColor:
-    mean = np.asarray(doc["mean"], float) / grey
-    covariance = np.asarray(doc["covariance"], float) / grey**2
-    return BlockColor(tuple(mean.tolist()), tuple(tuple(r) for r in covariance.tolist()),
-                      tuple((np.asarray(doc["min"], float) / grey).tolist()),
-                      tuple((np.asarray(doc["max"], float) / grey).tolist()))
+def _block_color(faces: list[dict], name: str, grey: float) -> BlockColor:
+    shares = [tuple(float(c) / grey for c in f["local_bgr"]) for f in faces if f["color"] == name]
+    if not shares:
+        raise ValueError(f"no {name} face measured")
+    return BlockColor(tuple(shares))
 
 
 def load_looks(path: str | Path = LOOKS_PATH) -> dict:
