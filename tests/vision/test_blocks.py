@@ -15,6 +15,7 @@ from armlab.hardware.camera import Frame
 from armlab.hardware.sim.frames import simulated_frame
 from armlab.hardware.sim.render import LABEL_ARM, LABEL_OBJECT, CameraModel, Renderer, lab_camera, lab_extrinsic
 from armlab.hardware.sim.scenes import SCENES, checkpoint_stacks, make_scene
+from armlab.hardware.sim.station_look import StationLook
 from armlab.hardware.sim.world import BOARD_TAGS, SimObject, World, default_dims, elevated_tags
 from armlab.kinematics.transforms import invert
 from armlab.planning import LOOK
@@ -112,7 +113,11 @@ def test_a_camera_with_lens_distortion(tag_detector):
     _assert_matches_truth(detections, objects, result)
 
 
-def test_touching_blocks_are_separated(calibration_for):
+@pytest.mark.parametrize("look", [pytest.param(StationLook.ideal(), id="clean"), pytest.param(
+    None, id="station", marks=pytest.mark.xfail(strict=True, reason=(
+        "known limitation: on a real station's depth (registered toward the image centre, edges fattened) the "
+        "large block beside a small-on-large takes in the lower block's rim and reads as one long face")))])
+def test_touching_blocks_are_separated(look, tag_detector):
     """Side by side: two large of different colours, two large of one colour, a small against a large, and a
     small on a large against a large (different heights)."""
     L, S = 38.0, 25.0
@@ -123,8 +128,9 @@ def test_touching_blocks_are_separated(calibration_for):
         _cube(7, "orange", "large", -220.0, 300.0), _cube(8, "red", "small", -220.0, 300.0, z=L),
         _cube(9, "blue", "large", -220.0 + L, 300.0),
     ]
-    frame, result = simulated_frame(objects, camera_seed=None, **DEPTH_ERRORS)
-    detections = detect_blocks(frame, calibration_for(None))
+    empty, _ = simulated_frame(look=look, **DEPTH_ERRORS)
+    frame, result = simulated_frame(objects, look=look, **DEPTH_ERRORS)
+    detections = detect_blocks(frame, calibrate(empty, detector=tag_detector))
     _assert_matches_truth(detections, objects, result)
     assert len(detections.blocks) == 8
     assert not detections.distractors
@@ -180,12 +186,17 @@ def test_the_arm_is_masked_by_its_joint_angles(calibration_for):
     assert len(unmasked.blocks) == 2 and not unmasked.distractors
 
 
-def test_a_still_scene_gives_the_same_detections_frame_after_frame(calibration_for):
+@pytest.mark.parametrize("look", [pytest.param(StationLook.ideal(), id="clean"), pytest.param(
+    StationLook.sample(21), id="station", marks=pytest.mark.xfail(strict=True, reason=(
+        "known limitation: on a real station's depth noise a face's edge pixels flicker, so raw detections move up "
+        "to ~1.7 mm from frame to frame (BlockTracker smooths the live stream)")))])
+def test_a_still_scene_gives_the_same_detections_frame_after_frame(look, tag_detector):
     objects = make_scene("line_em_up", 3, seed=7)
-    renderer = Renderer(lab_camera(21), seed=4, **DEPTH_ERRORS)
+    renderer = Renderer(lab_camera(21), seed=4, look=look, **DEPTH_ERRORS)
     world = World(objects=objects, tags=BOARD_TAGS)
     frames = [renderer.render(world, np.array([0.0, -1.80, 1.55, 0.8, 0.0]), 40.0) for _ in range(3)]
-    cal = calibration_for(21)
+    empty = renderer.render(World(tags=BOARD_TAGS), np.array([0.0, -1.80, 1.55, 0.8, 0.0]), 40.0)
+    cal = calibrate(Frame(empty.color, empty.depth, empty.K, empty.distortion), detector=tag_detector)
     runs = [detect_blocks(Frame(r.color, r.depth, r.K, r.distortion, joints=r.joints, gripper_mm=40.0), cal)
             for r in frames]
     first = runs[0]

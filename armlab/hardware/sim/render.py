@@ -306,7 +306,7 @@ class _Rasteriser:
         return (x0, y0, x1, y1), mask.view(bool)
 
     def draw_mesh(self, buf: _Buffers, mesh: Mesh, gain: np.ndarray | None = None) -> None:
-        """Fill the mesh's front faces, nearest wins.
+        """Fill the mesh's front faces, nearest wins, each within its corners' depths.
 
         ``gain`` (H×W×3 float32) lights each face by its value at the face's centroid; None leaves it unlit.
         """
@@ -317,7 +317,7 @@ class _Rasteriser:
         P = mesh.vertices @ self.R.T + self.t
         n = mesh.normals @ self.R.T
         c = np.einsum("ij,ij->i", n, P[first])
-        zmin = np.minimum.reduceat(P[:, 2], first)
+        zmin, zmax = np.minimum.reduceat(P[:, 2], first), np.maximum.reduceat(P[:, 2], first)
         uv = P[:, :2] / np.maximum(P[:, 2:], NEAR_MM) * self.f + self.c
         lo = np.floor(np.minimum.reduceat(uv, first, axis=0)).astype(int)
         hi = np.ceil(np.maximum.reduceat(uv, first, axis=0)).astype(int) + 1
@@ -338,8 +338,11 @@ class _Rasteriser:
             cv2.fillConvexPoly(mask, pts[mesh.starts[f] : mesh.starts[f + 1]] - (x0 * 16, y0 * 16), 1,
                                cv2.LINE_8, 4)
             nx, ny, nz = n32[f]
-            with np.errstate(divide="ignore"):
+            with np.errstate(divide="ignore", invalid="ignore"):
                 z = c32[f] / (nx * self.rx[None, x0:x1] + ny * self.ry[y0:y1, None] + nz)
+            # a pixel the fill takes in at the face's border lies just off its plane's extent, where a face seen
+            # edge-on would give any depth: no face is drawn nearer or farther than its corners
+            z = np.clip(z, np.float32(zmin[f]), np.float32(zmax[f]))
             zb = buf.depth[y0:y1, x0:x1]
             upd = mask.view(bool) & (z < zb)
             np.copyto(zb, z, where=upd)
