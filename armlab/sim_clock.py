@@ -42,8 +42,10 @@ POLL_S = 0.005
 """Real seconds between checks when a thread that is not a participant waits, or while the clock keeps pace."""
 ARRIVAL_POLL_S = 0.0001
 """Real seconds between looks at bytes under way through a linked pty (they arrive within microseconds)."""
-DELIVERY_WAIT_S = 1.0
-"""Real seconds the clock waits for written bytes to arrive before it stops counting on them (and says so)."""
+DELIVERY_WAIT_S = 10.0
+"""Real seconds the clock waits for written bytes to arrive before it stops counting on them (and says so): the
+kernel passes bytes through a pty in a worker of its own, which on a machine loaded with CPU-bound processes can
+take over a second."""
 STALL_REPORT_S = 10.0
 """Real seconds with every participant waiting for nothing that can come before the clock reports a stall."""
 

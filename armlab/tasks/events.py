@@ -258,13 +258,14 @@ def _tower_spot(planner: Planner) -> tuple[float, float]:
 
 def _fed_block(station, planner: Planner, tower, blocked) -> Routine:
     """Look until a block set down for the tower is seen and nothing reaches over the board any more (a team
-    member's hand: anything seen standing higher than ``REACHING_IN_MM``), for up to ``FEED_WAIT_S``; returns
-    the usable blocks then (none when the time is up)."""
+    member's hand: anything seen standing higher than ``REACHING_IN_MM`` away from the tower, whose own sides
+    can read as pieces), for up to ``FEED_WAIT_S``; returns the usable blocks then (none when the time is up)."""
     waited_until = station.clock.now() + FEED_WAIT_S
     while True:
         seen = yield from planner.look()
         loose = _usable(planner, tower, blocked)
-        reaching = [d for d in seen.distractors if d.z > REACHING_IN_MM]
+        reaching = [d for d in seen.distractors if d.z > REACHING_IN_MM
+                    and math.hypot(d.x - tower[0], d.y - tower[1]) > TOWER_CLEARANCE_MM]
         if (loose and not reaching) or station.clock.now() > waited_until:
             return loose if not reaching else []
         station.machine.say("To the sky: waiting for the hand to leave the board" if reaching

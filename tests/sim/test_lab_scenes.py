@@ -16,14 +16,10 @@ from armlab.hardware.sim.scenes import REACH_MAX, REACH_MIN, SCENES, make_scene
 from armlab.hardware.sim.world import (
     BOARD_TAGS,
     COLORS,
-    ArmImperfections,
     BoardSpec,
     SimObject,
-    World,
     default_dims,
 )
-from armlab.kinematics.geometry import SLEEP
-from armlab.kinematics.gripper import OPEN_ANGLE
 
 LAB_CASES = [(name, level) for name, scene in LAB_SCENES.items() for level in scene.levels]
 SEEDS = range(8)
@@ -163,15 +159,6 @@ def test_lab_mixed_holds_distractors_tools_cables_towers_and_at_level_3_a_hand()
             path = np.asarray(cable.path) + (cable.x, cable.y, 0.0)
             assert (path[:, 2] == 0.0).any() and (path[:, 2] < 0.0).any(), "on the board and off its edge"
     assert "bar" in {o.kind for s in SEEDS for o in make_scene("lab_mixed", 2, s)}
-
-
-@pytest.mark.parametrize(("name", "level"), LAB_CASES)
-def test_a_lab_scene_is_at_rest_in_the_world_with_the_arm_asleep(name, level):
-    for seed in range(3):
-        world = World(make_scene(name, level, seed), imperfections=ArmImperfections.realistic(seed))
-        version = world.version
-        world.step(SLEEP, OPEN_ANGLE, 0.0)
-        assert world.version == version and world.events == ()
 
 
 # --- clutter and touching rows for event layouts ---------------------------------------------------------------

@@ -31,6 +31,7 @@ from armlab.kinematics.gripper import OPEN_ANGLE
 
 SEEDS = range(25)
 CASES = [(name, level) for name, event in SCENES.items() for level in event.levels]
+LAB_CASES = [(name, level) for name, scene in LAB_SCENES.items() for level in scene.levels]
 
 
 def columns(objects):
@@ -177,7 +178,7 @@ def test_every_top_object_can_be_grasped_from_above(name, level):
             assert plan.ok and plan.top_down, (seed, top, plan.reason)
 
 
-@pytest.mark.parametrize(("name", "level"), CASES)
+@pytest.mark.parametrize(("name", "level"), CASES + LAB_CASES)
 def test_a_scene_is_at_rest_in_the_world_with_the_arm_asleep(name, level):
     for seed in range(8):
         world = World(make_scene(name, level, seed), imperfections=ArmImperfections.realistic(seed))

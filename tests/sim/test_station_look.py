@@ -1,10 +1,6 @@
-"""The simulated camera under measured station looks: its frames, measured by the same statistics
-(``armlab.vision.look_statistics``), read like the real stations' frames the looks were measured on
-(``resources/sim/station_looks.json``); without a look it renders as it always has.
-
-Each sampled station is rendered twice by ``simulated_frame``: the bare board, and one large block of each colour
-(faces located from the renderer's ground truth). A statistic passes when it lies within the real frames' range
-(min … max) widened by its stated tolerance.
+"""The simulated camera under measured station looks: sampled stations, measured by the same statistics as the
+real frames (``look_comparison``), read like the real stations' frames the looks were measured on
+(``resources/sim/station_looks.json``); without a look the renderer draws the station its seed samples.
 """
 
 import json
@@ -17,73 +13,28 @@ import pytest
 
 from armlab.board import DEFAULT_BOARD
 from armlab.errors import BadFileError
-from armlab.hardware.sim.frames import simulated_frame
+from armlab.hardware.sim.look_comparison import (
+    SHOWCASE,
+    TOLERANCES,
+    disagreements,
+    face_colour_disagreements,
+    measure_station,
+)
 from armlab.hardware.sim.render import LABEL_OBJECT, CameraModel, Renderer, lab_camera, lab_extrinsic
 from armlab.hardware.sim.station_look import StationLook, load_looks
-from armlab.hardware.sim.world import COLORS, SimObject, World, default_dims
+from armlab.hardware.sim.world import COLORS, World
 from armlab.kinematics.geometry import SLEEP
 from armlab.kinematics.transforms import invert
 from armlab.vision.apriltags import TagDetector
-from armlab.vision.calibration import calibrate
-from armlab.vision.color_balance import frame_balance
-from armlab.vision.face_statistics import TopFace
-from armlab.vision.look_measurement import color_distributions, face_row, frame_look, frame_row, measure_folder
+from armlab.vision.look_measurement import color_distributions, face_row, frame_row, measure_folder
 
 CORPUS = Path(__file__).resolve().parents[2].parent / "shared" / "real"
 SEEDS = (0, 1, 2, 3)
 LOOKS = load_looks()
-BOARD_TOLERANCES = {
-    "board.cell_bgr": 3.0,  # levels: the light is scaled to a median of 1 over the whole grid, not the cells seen
-    "board.cell_spread": 1.0,  # levels
-    "board.line_bgr": 3.0,  # levels: the texture's own blur lifts the lines' darkest a little
-    "board.line_width_mm": 0.2,  # the texture's and the camera's blur widen a thin line's dip (2.6 mm reads 2.7)
-    "board.mottle": 0.005,
-    "board.mottle_correlation_px": 15.0,  # slow variation: a frame holds few of its blobs, so one frame's reading
-    # scatters by σ ≈ 7 px about the look's (24 sampled stations)
-    "table.bgr": 3.0,  # levels
-    "table.grain": 0.05,  # the light across the band adds to the grain
-    "table.grain_correlation_px": 30.0,  # likewise, over two narrow bands beside the board: σ ≈ 16 px
-    "table.z_mm": 1.0,
-    "lighting.gradient": 0.03,  # the mottle the fit cannot tell from light
-    "lighting.vignette": 0.05,
-    "lighting.color_noise": 0.1,  # levels: the renderer's light and shading are rounded to whole levels too
-    "lighting.balance_gains": 0.02,
-}
-DEPTH_TOLERANCES = {
-    "depth.noise_mm": 0.1,  # noise grows with the square of the distance: simulated cameras stand 950–1020 mm
-    # from the board, the real ones 973–999 mm
-    "depth.noise_correlation_px": 0.3,
-    "depth.hole_fraction": 0.0005,
-    "depth.tilt_deg": 0.3,  # the registration toward the image centre tilts the simulated camera's board (its
-    # camera is tilted 8–15°) by up to ~0.2° more
-    "depth.offset_mm": 1.5,
-    "depth.registration_share": 0.002,  # fitted to ~40 edges of six blocks: ±0.1 % of the distance
-    "depth.edge_ramp_px": 1.0,  # median of 18 scans across six blocks' edges
-    "depth.edge_holes_px": 0.05,
-}
-FACE_TOLERANCES = {
-    "faces.spread": 0.003,  # six faces' median
-    "faces.texture_correlation_px": 0.15,
-    "faces.highlight": 0.015,  # six faces' median of a 98th percentile over ~300 pixels each
-    "faces.side_ratio": 0.05,  # the sides of two to four blocks show
-}
-FACE_COLOUR_TOLERANCE = (2.0, 0.04)
-"""Levels and share of the value a face's locally balanced colour may lie beyond the real faces' box: its
-shading (σ 2–3 %) and the light fit's error where it stands (~2 %) move its median."""
-BLOCKS = [SimObject(i + 1, "cube", color, "large", x, 300.0 if i % 2 else 180.0, 0.0, 0.25 * i, default_dims("cube"))
-          for i, (color, x) in enumerate(zip(COLORS, (-330.0, -200.0, -70.0, 70.0, 200.0, 330.0), strict=True))]
-"""One large block of each colour across the board, each turned differently."""
-
-
-def top_faces(result) -> list[TopFace]:
-    """The top faces of the rendered blocks (ground truth): the pixel of each top's centre."""
-    model = CameraModel(K=result.K, distortion=result.distortion, T_world_camera=result.T_world_camera)
-    faces = []
-    for obj in result.objects:
-        (u, v), = model.project([[obj.x, obj.y, obj.dims[2]]])[0]
-        assert result.labels[int(round(v)), int(round(u))] == LABEL_OBJECT + obj.id
-        faces.append(TopFace(float(u), float(v), obj.color, obj.dims[0], True))
-    return faces
+BOARD_KEYS = [k for k in TOLERANCES if k.split(".")[0] in ("board", "table", "lighting")]
+DEPTH_KEYS = [k for k in TOLERANCES if k.startswith("depth.")]
+FACE_KEYS = [k for k in TOLERANCES if k.startswith("faces.")]
+BLOCKS = list(SHOWCASE)
 
 
 @pytest.fixture(scope="module")
@@ -93,42 +44,15 @@ def detector():
 
 @pytest.fixture(scope="module")
 def stations(detector):
-    """seed → (look, the calibration of its bare board, the bare board's and the blocks' measurements)."""
-    measured = {}
-    for seed in SEEDS:
-        look = StationLook.sample(seed)
-        bare, _ = simulated_frame(camera_seed=seed, seed=seed, look=look)
-        blocks, result = simulated_frame(BLOCKS, camera_seed=seed, seed=seed, look=look)
-        cal = calibrate(bare, detector=detector)
-        bare_look = frame_look("bare", bare, cal, DEFAULT_BOARD, frame_balance(bare, cal, DEFAULT_BOARD))
-        blocks_look = frame_look("blocks", blocks, cal, DEFAULT_BOARD, frame_balance(blocks, cal, DEFAULT_BOARD),
-                                 top_faces(result))
-        measured[seed] = (look, cal, frame_row(bare_look), blocks_look)
-    return measured
-
-
-def value(row: dict, key: str):
-    group, name = key.split(".")
-    return row[group][name]
-
-
-def outside(row: dict, tolerances: dict) -> list[str]:
-    """The statistics of a measured row beyond the real range widened by their tolerance, described."""
-    problems = []
-    for key, tolerance in tolerances.items():
-        real = LOOKS["ranges"][key]
-        low, high, seen = (np.atleast_1d(np.asarray(v, float)) for v in (real["min"], real["max"], value(row, key)))
-        if np.any(seen < low - tolerance) or np.any(seen > high + tolerance):
-            problems.append(f"{key} {seen.round(4).tolist()} outside {low.round(4).tolist()} … "
-                            f"{high.round(4).tolist()} ± {tolerance}")
-    return problems
+    """seed → the sampled station's measurement (``look_comparison.measure_station``)."""
+    return {seed: measure_station(seed, detector) for seed in SEEDS}
 
 
 def test_sampled_stations_show_a_real_board_table_and_light(stations):
     """Board cells and their spread, grid lines, mottle, table, light gradient and vignette, colour noise and the
     white balance the detector takes from the board: all within the real stations' ranges."""
-    problems = [f"seed {seed}: {p}" for seed, (_, _, bare, _) in stations.items()
-                for p in outside(bare, BOARD_TOLERANCES)]
+    problems = [f"seed {seed}: {p}" for seed, m in stations.items()
+                for p in disagreements(m.row, LOOKS["ranges"], BOARD_KEYS)]
     assert not problems, "\n".join(problems)
 
 
@@ -137,31 +61,21 @@ def test_sampled_stations_have_a_real_depth_sensor(stations):
     offset the calibration fits, and along blocks' edges the registration, ramp and holes: within the real
     ranges; the calibration finds the look's own tilt and bias."""
     problems = []
-    for seed, (look, cal, bare, blocks) in stations.items():
-        row = frame_row(blocks)
-        row["depth"] = {**bare["depth"], **{k: row["depth"][k] for k in
-                                            ("registration_share", "edge_ramp_px", "edge_holes_px")}}
-        problems += [f"seed {seed}: {p}" for p in outside(row, DEPTH_TOLERANCES)]
-        assert cal.depth.offset_mm == pytest.approx(-look.depth_bias_mm, abs=1.5), seed
-        assert np.allclose(cal.depth.misalignment_deg, look.depth_tilt_deg, atol=0.3), seed
+    for seed, m in stations.items():
+        problems += [f"seed {seed}: {p}" for p in disagreements(m.row, LOOKS["ranges"], DEPTH_KEYS)]
+        assert m.calibration.depth.offset_mm == pytest.approx(-m.look.depth_bias_mm, abs=1.5), seed
+        assert np.allclose(m.calibration.depth.misalignment_deg, m.look.depth_tilt_deg, atol=0.3), seed
     assert not problems, "\n".join(problems)
 
 
 def test_block_faces_take_the_real_colours_shading_and_sides(stations):
     """Every face's locally balanced colour lies in the real faces' box for its colour (with the stated
     tolerance); the faces' spread, texture, highlights and the sides' darkness lie in the real ranges."""
-    levels, share = FACE_COLOUR_TOLERANCE
     problems = []
-    for seed, (_, _, _, blocks) in stations.items():
-        assert sorted(f.color for f in blocks.faces) == sorted(COLORS), f"seed {seed}: a face was not measured"
-        problems += [f"seed {seed}: {p}" for p in outside(frame_row(blocks), FACE_TOLERANCES)]
-        for face in blocks.faces:
-            real = LOOKS["block_colors"][face.color]
-            seen = np.asarray(face.local_bgr)
-            slack = levels + share * seen
-            if np.any(seen < np.asarray(real["min"]) - slack) or np.any(seen > np.asarray(real["max"]) + slack):
-                problems.append(f"seed {seed}: {face.color} face {seen.round(1).tolist()} outside {real['min']} … "
-                                f"{real['max']}")
+    for seed, m in stations.items():
+        assert sorted(f.color for f in m.blocks.faces) == sorted(COLORS), f"seed {seed}: a face was not measured"
+        problems += [f"seed {seed}: {p}" for p in disagreements(m.row, LOOKS["ranges"], FACE_KEYS)]
+        problems += [f"seed {seed}: {p}" for p in face_colour_disagreements(m.blocks, LOOKS["block_colors"])]
     assert not problems, "\n".join(problems)
 
 
