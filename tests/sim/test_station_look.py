@@ -21,10 +21,12 @@ from armlab.hardware.sim.look_comparison import (
     measure_station,
 )
 from armlab.hardware.sim.render import LABEL_OBJECT, CameraModel, Renderer, lab_camera, lab_extrinsic
+from armlab.hardware.sim.sim_frame_command import write_sim_frames
 from armlab.hardware.sim.station_look import StationLook, load_looks
 from armlab.hardware.sim.world import COLORS, World
 from armlab.kinematics.geometry import SLEEP
 from armlab.kinematics.transforms import invert
+from armlab.station import build_simulated_station
 from armlab.vision.apriltags import TagDetector
 from armlab.vision.look_measurement import color_distributions, face_row, frame_row, measure_folder
 
@@ -166,3 +168,20 @@ def approx_tree(document):
     if isinstance(document, float) and math.isfinite(document):
         return pytest.approx(document, rel=1e-3, abs=1e-3)
     return document
+
+
+def test_a_simulated_station_shows_its_seeds_station_unless_asked_for_the_clean_camera(tmp_path):
+    """The station's camera draws ``StationLook.sample(seed)``; ``ideal_camera`` (``--ideal-camera``) the clean
+    look, and ``armlab sim-frame --ideal-camera`` says so in the frames' SOURCE.md."""
+    for ideal, expected in ((False, StationLook.sample(4)), (True, StationLook.ideal())):
+        station = build_simulated_station(tmp_path / str(ideal), seed=4, ideal_camera=ideal)
+        try:
+            assert station.camera.renderer.look == expected
+        finally:
+            station.close()
+    write_sim_frames(tmp_path / "clean", "lab_blocks", 1, seed=2, ideal_camera=True)
+    write_sim_frames(tmp_path / "station", "lab_blocks", 1, seed=2)
+    clean, station = (tmp_path / name / "lab_blocks_level1_seed2" for name in ("clean", "station"))
+    assert "clean rendering" in (clean / "SOURCE.md").read_text()
+    assert "StationLook.sample(2)" in (station / "SOURCE.md").read_text()
+    assert (clean / "color.png").read_bytes() != (station / "color.png").read_bytes()
