@@ -51,6 +51,9 @@ GRASP_DEPTH_MM = {"large": 14.0, "small": 7.0}
 """How far below a block's top face the tip goes to grasp it (mm); leaves room for the arm's sag."""
 RETRY_DEPTH_MM = (0.0, 5.0, -4.0)
 """Extra grasp depth on the first, second and third attempt (mm)."""
+UNSEEN_SAG_MM = 15.0
+"""How low (mm) the arm is taken to stand when the camera cannot see its wrist to measure it (beyond the image, at
+the board's near edge, where its reach and so its sag are largest): the worst an RX200 sags at full reach."""
 STANDS_ON_MM = 5.0
 """A block whose bottom is seen this far above the board stands on something."""
 FINGER_CLEARANCE_MM = 3.0
@@ -428,7 +431,8 @@ class Planner:
         """Grasp ``block`` (a detection) and lift it; returns ``Held``. The fingers close across the block's
         faces turning the wrist least, or along ``finger_yaw`` (rad) when given (to keep off neighbours). For a
         block standing on another, the camera measures at the approach how low the arm stands (it sags most at
-        full reach), and the tip goes no lower than keeps the finger pads clear of what is under it.
+        full reach; ``UNSEEN_SAG_MM`` when it cannot see), and the tip goes no lower than keeps the finger pads
+        clear of what is under it.
         Raises GraspMissed when the fingers close on nothing of its size (they open again and the arm goes back
         up first)."""
         if self.held is not None:
@@ -447,8 +451,9 @@ class Planner:
         if block.z - height > STANDS_ON_MM:  # the fingers must not reach what it stands on
             lowest = block.z - height + PAD_BEYOND_TIP_MM + FINGER_CLEARANCE_MM
             error = yield from self.height_error()
-            higher = None if error is None or z + error >= lowest else self._retargeted(path.poses[-1], x, y,
-                                                                                         lowest - error)
+            if error is None:
+                error = -UNSEEN_SAG_MM
+            higher = None if z + error >= lowest else self._retargeted(path.poses[-1], x, y, lowest - error)
             if higher is not None:
                 self.station.machine.say(f"the arm stands {-error:.0f} mm low here: grasping higher")
                 z, path = lowest - error, Path((*path.poses[:-1], higher))

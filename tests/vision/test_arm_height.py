@@ -7,14 +7,9 @@ import math
 import pytest
 
 from armlab.hardware.sim.frames import simulated_frame
-from armlab.hardware.sim.station_look import StationLook
 from armlab.kinematics.ik import solve_ik
 from armlab.vision.arm_height import height_error
 from armlab.vision.calibration import calibrate
-
-CLEAN = StationLook.ideal()
-"""The clean simulated camera: these tests check the geometry against depth errors they set themselves, so no
-sampled station adds its own (the real frames' tests check calibration on real stations)."""
 
 DEPTH_ERRORS = {"depth_bias_mm": 6.0, "depth_tilt_deg": (-1.3, 0.5)}
 """The depth errors of a real station: an offset and the depth cloud tilted against the colour camera."""
@@ -22,7 +17,7 @@ DEPTH_ERRORS = {"depth_bias_mm": 6.0, "depth_tilt_deg": (-1.3, 0.5)}
 
 @pytest.fixture(scope="module")
 def calibration(tag_detector):
-    frame, _ = simulated_frame(look=CLEAN, **DEPTH_ERRORS)
+    frame, _ = simulated_frame(**DEPTH_ERRORS)
     return calibrate(frame, detector=tag_detector)
 
 
@@ -32,11 +27,11 @@ def test_the_camera_sees_how_much_lower_the_arm_stands(tip, offset_mm, calibrati
     x, y, z = tip
     encoders = solve_ik((x, y, z), math.pi / 2).best
     true = solve_ik((x, y, z + offset_mm), math.pi / 2).best
-    frame, _ = simulated_frame(look=CLEAN, joints=true, gripper_mm=54.0, **DEPTH_ERRORS)
+    frame, _ = simulated_frame(joints=true, gripper_mm=54.0, **DEPTH_ERRORS)
     error = height_error(dataclasses.replace(frame, joints=encoders), calibration)
     assert error == pytest.approx(offset_mm, abs=2.0)
 
 
 def test_without_joint_angles_nothing_is_measured(calibration):
-    frame, _ = simulated_frame(look=CLEAN, **DEPTH_ERRORS)
+    frame, _ = simulated_frame(**DEPTH_ERRORS)
     assert height_error(dataclasses.replace(frame, joints=None), calibration) is None
