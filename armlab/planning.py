@@ -52,8 +52,13 @@ GRASP_DEPTH_MM = {"large": 14.0, "small": 7.0}
 RETRY_DEPTH_MM = (0.0, 5.0, -4.0)
 """Extra grasp depth on the first, second and third attempt (mm)."""
 UNSEEN_SAG_MM = 15.0
-"""How low (mm) the arm is taken to stand when the camera cannot see its wrist to measure it (beyond the image, at
-the board's near edge, where its reach and so its sag are largest): the worst an RX200 sags at full reach."""
+"""The worst an RX200 sags (mm) at ``FULL_REACH_MM``: how low the arm is taken to stand there when the camera
+cannot see its wrist to measure it (beyond the image, or hidden under the arm's own links)."""
+FULL_REACH_MM = 450.0
+"""Horizontal reach (mm from the waist axis) of the board's far edge, where the arm sags most. The gravity torque
+at the shoulder, and so the sag, grows with reach: an unseen arm is taken to sag ``UNSEEN_SAG_MM`` in proportion
+to its reach (a folded arm near the base sags a few mm; assuming the worst there lifts the fingers off a small
+block)."""
 STANDS_ON_MM = 5.0
 """A block whose bottom is seen this far above the board stands on something."""
 FINGER_CLEARANCE_MM = 3.0
@@ -134,6 +139,11 @@ def grip(kind: str, size: str) -> Grip:
     if kind == "cube":
         return Grip(EDGE_MM[size], EDGE_MM[size], GRASP_DEPTH_MM[size])
     return PIECES[kind]
+
+
+def unseen_sag(x: float, y: float) -> float:
+    """How low (mm) the arm is taken to stand over (x, y) (world mm) when the camera cannot measure it."""
+    return UNSEEN_SAG_MM * min(1.0, math.hypot(x, y) / FULL_REACH_MM)
 
 
 class PlanningError(RoutineError):
@@ -431,7 +441,7 @@ class Planner:
         """Grasp ``block`` (a detection) and lift it; returns ``Held``. The fingers close across the block's
         faces turning the wrist least, or along ``finger_yaw`` (rad) when given (to keep off neighbours). For a
         block standing on another, the camera measures at the approach how low the arm stands (it sags most at
-        full reach; ``UNSEEN_SAG_MM`` when it cannot see), and the tip goes no lower than keeps the finger pads
+        full reach; ``unseen_sag`` when it cannot see), and the tip goes no lower than keeps the finger pads
         clear of what is under it.
         Raises GraspMissed when the fingers close on nothing of its size (they open again and the arm goes back
         up first)."""
@@ -452,7 +462,7 @@ class Planner:
             lowest = block.z - height + PAD_BEYOND_TIP_MM + FINGER_CLEARANCE_MM
             error = yield from self.height_error()
             if error is None:
-                error = -UNSEEN_SAG_MM
+                error = -unseen_sag(x, y)
             higher = None if z + error >= lowest else self._retargeted(path.poses[-1], x, y, lowest - error)
             if higher is not None:
                 self.station.machine.say(f"the arm stands {-error:.0f} mm low here: grasping higher")

@@ -15,13 +15,15 @@ from armlab.motion import set_gripper
 from armlab.planning import EDGE_MM, Planner
 from armlab.routines import Routine
 from armlab.tasks.layouts import Slot
+from armlab.vision.blocks import Block
 
 SLOT_RADIUS_MM = 22.0
 """How far from a slot's centre its block may sit (mm)."""
 LEVEL_TOLERANCE_MM = 12.0
 UNSTACK_MOVES = 40
 STUCK_RADIUS_MM = 40.0
-"""Stacked blocks this close (mm) to one that could not be taken off are left too (it may lie over them)."""
+"""Stacked blocks this close (mm) to one that could not be taken off, or to where it stood, are left too (it
+may lie over them, no longer seen as a block: a missed grasp can tip it onto the edge of the one below)."""
 ARRANGE_PASSES = 2
 """Passes over the slots: a second one fills slots emptied after their turn."""
 
@@ -59,16 +61,17 @@ def unstack(planner: Planner, spare, deadline: float, keep=()) -> Routine:
     """Set every block that sits on another aside on the board (tops first), except those filling ``keep``,
     until the clock passes ``deadline`` (s). A block that cannot be taken off is left, with what is near it,
     and the others are taken apart; ``arrange`` then reports what is missing."""
-    failed: list[tuple[str, str]] = []
+    failed: list[Block] = []
     for _ in range(UNSTACK_MOVES):
         if planner.station.clock.now() > deadline:
             return
         busy = _serving(planner, keep)
-        stuck = [b for b in planner.scene.blocks if (b.color, b.size) in failed]
+        kinds = {(f.color, f.size) for f in failed}
+        stuck = failed + [b for b in planner.scene.blocks if (b.color, b.size) in kinds]
         stacked = [b for i, b in enumerate(planner.scene.blocks)
                    if i not in busy and b.z > EDGE_MM[b.size] + LEVEL_TOLERANCE_MM
                    and all(math.hypot(b.x - s.x, b.y - s.y) > STUCK_RADIUS_MM for s in stuck)
-                   and (b.color, b.size) not in failed]
+                   and (b.color, b.size) not in kinds]
         if not stacked:
             return
         top = max(stacked, key=lambda b: b.z)
@@ -78,7 +81,7 @@ def unstack(planner: Planner, spare, deadline: float, keep=()) -> Routine:
             yield from planner.transfer(top, *spot, support_z=0.0, spare_spots=spare)
         except ArmLabError as error:
             planner.station.machine.say(f"Unstacking the {top.color} block failed: {error}; leaving it")
-            failed.append((top.color, top.size))
+            failed.append(top)
             yield from recover(planner, spare)
     planner.station.machine.say(f"Unstacking stopped after {UNSTACK_MOVES} moves")
 
