@@ -6,28 +6,17 @@ Offline commands print one JSON document on stdout, or exit non-zero with a one-
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import sys
 
-import numpy as np
-
 from armlab import __version__
+from armlab.argument_parser import ArmLabArgumentParser, positive_number
 from armlab.errors import ArmLabError
-from armlab.kinematics import fk_pox, pose_from_T
-from armlab.kinematics.grasp import plan_grasp
-from armlab.kinematics.ik import solve_ik
+from armlab.json_output import print_json as _print_json
+from armlab.kinematics.kinematics_command import add_fk_parser, add_ik_parser
+from armlab.output_paths import output_file, output_folder
 
-
-def _pose_record(q) -> dict:
-    x, y, z, phi, theta, psi = pose_from_T(fk_pox(q))
-    return {
-        "joints_deg": [round(math.degrees(a), 3) for a in q],
-        "x_mm": round(x, 3),
-        "y_mm": round(y, 3),
-        "z_mm": round(z, 3),
-        "zyz_deg": [round(math.degrees(a), 3) for a in (phi, theta, psi)],
-    }
+MIN_PATTERN_CORNERS = 2
+"""Fewest inner corners along each side of a checkerboard OpenCV finds."""
 
 
 def _run_station(args: argparse.Namespace) -> int:
@@ -59,6 +48,9 @@ def _add_station_arguments(parser: argparse.ArgumentParser) -> None:
 def _run_install_launcher(args: argparse.Namespace) -> int:
     from armlab.gui.launcher import install_launcher
 
+    for option, folder in (("--applications-dir", args.applications_dir), ("--desktop-dir", args.desktop_dir)):
+        if folder:
+            output_folder(folder, option)
     for path in install_launcher(args.applications_dir, args.desktop_dir):
         print(f"wrote {path}")
     return 0
@@ -87,42 +79,16 @@ def _add_doctor_command(sub) -> None:
     doctor.set_defaults(handler=_run_doctor)
 
 
-def _run_fk(args: argparse.Namespace) -> int:
-    return _print_json(_pose_record(np.radians(args.joints_deg)))
-
-
-def _run_ik(args: argparse.Namespace) -> int:
-    target = (args.x, args.y, args.z)
-    if args.pitch is None:
-        plan = plan_grasp(*target, yaw=math.radians(args.yaw))
-        if not plan.ok:
-            raise ArmLabError(plan.reason)
-        solutions, pitch, roll = [plan.q], plan.pitch, plan.roll
-    else:
-        pitch, roll = math.radians(args.pitch), math.radians(args.roll)
-        result = solve_ik(target, pitch, roll)
-        if not result.ok:
-            raise ArmLabError(result.reason)
-        solutions = list(result.solutions)
-    return _print_json({
-        "pitch_deg": round(math.degrees(pitch), 3),
-        "roll_deg": round(math.degrees(roll), 3),
-        "solutions_deg": [[round(math.degrees(a), 4) for a in q] for q in solutions],
-    })
-
-
-def _print_json(document) -> int:
-    json.dump(document, sys.stdout, indent=2)
-    print()
-    return 0
-
-
 def _run_calibrate(args: argparse.Namespace) -> int:
     from armlab.board import DEFAULT_BOARD, load_board
     from armlab.hardware.frame_folder import load_frame
     from armlab.vision.apriltags import TagDetector
     from armlab.vision.calibration import calibrate, calibration_to_dict, save_calibration
 
+    if args.save:
+        output_file(args.save, (".json",), "--save")
+    if args.report:
+        output_folder(args.report, "--report")
     frame = load_frame(args.frame_dir)
     board = load_board(args.board) if args.board else DEFAULT_BOARD
     detector = TagDetector(board.tag_family)
@@ -148,7 +114,10 @@ def _run_calibrate_intrinsics(args: argparse.Namespace) -> int:
     try:
         cols, rows = (int(v) for v in args.pattern.lower().split("x"))
     except ValueError:
-        raise ArmLabError(f"--pattern {args.pattern!r}: give the inner corners as COLUMNSxROWS, e.g. 9x6") from None
+        cols = rows = 0
+    if min(cols, rows) < MIN_PATTERN_CORNERS:
+        raise ArmLabError(f"--pattern {args.pattern!r}: give the inner corners as COLUMNSxROWS, each at least "
+                          f"{MIN_PATTERN_CORNERS}, e.g. 9x6")
     result = calibrate_intrinsics(read_images(args.images), (cols, rows), args.square)
     document = {
         "K": result.K.tolist(),
@@ -171,40 +140,30 @@ def _run_calibrate_intrinsics(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="armlab", description="ArmLab Station for the Interbotix RX200.")
+    parser = ArmLabArgumentParser(prog="armlab", description="ArmLab Station for the Interbotix RX200.")
     parser.add_argument("--version", action="version", version=f"armlab {__version__}")
     parser.set_defaults(handler=_run_station)
     _add_station_arguments(parser)
-    sub = parser.add_subparsers(title="commands")
+    sub = parser.add_subparsers(title="commands", metavar="COMMAND")
     _add_launcher_command(sub)
     _add_doctor_command(sub)
 
-    fk = sub.add_parser("fk", help="gripper tip pose for five joint angles (deg)")
-    fk.add_argument("joints_deg", type=float, nargs=5, metavar="ANGLE")
-    fk.set_defaults(handler=_run_fk)
-
-    ik = sub.add_parser("ik", help="joint angles for a tip position (mm)")
-    ik.add_argument("x", type=float)
-    ik.add_argument("y", type=float)
-    ik.add_argument("z", type=float)
-    ik.add_argument("--pitch", type=float, help="approach pitch below horizontal (deg); omitted: grasp helper")
-    ik.add_argument("--roll", type=float, default=0.0, help="wrist roll (deg), with --pitch")
-    ik.add_argument("--yaw", type=float, default=0.0, help="block yaw for the grasp helper (deg)")
-    ik.set_defaults(handler=_run_ik)
+    add_fk_parser(sub)
+    add_ik_parser(sub)
 
     cal = sub.add_parser("calibrate", help="camera calibration from a saved frame folder (prints the record)")
     cal.add_argument("frame_dir", help="frame folder (color.png, depth.png, camera.json)")
     cal.add_argument("--method", choices=("pnp", "rigid"), default="pnp")
     cal.add_argument("--board", metavar="NAME_OR_FILE",
                      help="board layout: a name in resources/boards or a layout JSON file (default rob550, the lab's)")
-    cal.add_argument("--save", help="also write the calibration record to this file")
+    cal.add_argument("--save", metavar="FILE", help="also write the calibration record to this .json file")
     cal.add_argument("--report", metavar="DIR", help="write report.json, grid.png and error_map.png into DIR")
     cal.set_defaults(handler=_run_calibrate)
 
     intr = sub.add_parser("calibrate-intrinsics", help="camera intrinsics from checkerboard images")
     intr.add_argument("images", nargs="+", metavar="IMAGE")
     intr.add_argument("--pattern", default="9x6", help="inner corners, COLUMNSxROWS (default 9x6)")
-    intr.add_argument("--square", type=float, default=25.0, help="square size in mm (default 25)")
+    intr.add_argument("--square", type=positive_number, default=25.0, help="square size in mm (default 25)")
     intr.add_argument("--factory", metavar="FRAME_DIR", help="a frame folder whose camera.json holds the factory K")
     intr.set_defaults(handler=_run_calibrate_intrinsics)
     from armlab.vision.detect_command import add_detect_parser
@@ -227,5 +186,5 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.handler(args)
     except ArmLabError as error:
-        print(f"armlab: {error}", file=sys.stderr)
+        print(f"armlab: {' '.join(str(error).split())}", file=sys.stderr)
         return 1

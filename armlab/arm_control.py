@@ -1,8 +1,10 @@
 """The arm-control thread: commands to the arm run in order on their own thread; e-stop overtakes them.
 
 Callers (the state machine, the GUI) never wait on the serial bus: ``submit`` queues a command and returns a
-``Command`` whose ``done``/``error`` they can poll. ``estop`` empties the queue and turns the torque off at
-once from the calling thread (the driver's e-stop takes the bus ahead of routine traffic).
+``Command`` whose ``done``/``error`` they can poll. ``estop`` empties the queue and e-stops the arm at once: the
+driver's torque-off broadcast takes the bus ahead of routine traffic (from the calling thread, or from the
+driver's e-stop thread when the caller must not wait), and the driver's state thread gets every servo's
+confirmation.
 """
 
 from __future__ import annotations
@@ -69,21 +71,26 @@ class ArmControl:
     def move(self, q, moving_time: float, accel_time: float) -> Command:
         return self.submit("move", lambda: self.arm.set_positions(q, moving_time, accel_time))
 
+    def torque(self, on: bool) -> Command:
+        """Torque on (ending an e-stop) or off. A torque on is cancelled if an e-stop comes after this call, even
+        once the worker has taken it up."""
+        if not on:
+            return self.submit("torque off", self.arm.torque_off)
+        estops_seen = self.arm.estop_count
+        return self.submit("torque on", lambda: self.arm.torque_on(estops_seen))
+
     def gripper_open(self, pressure: float = 0.5) -> Command:
         return self.submit("open gripper", lambda: self.arm.gripper_open(pressure))
 
     def gripper_close(self, pressure: float = 0.5) -> Command:
         return self.submit("close gripper", lambda: self.arm.gripper_close(pressure))
 
-    def estop(self) -> str:
-        """Drop every queued command and turn the torque off now; returns an error message or ''."""
+    def estop(self, *, wait: bool = True) -> None:
+        """Drop every queued command and e-stop the arm; never raises. The torque-off broadcast goes out from
+        this thread, or with ``wait=False`` from the driver's e-stop thread, so that this does not wait for the
+        bus at all; the servos' confirmations follow in the background (``arm.estop_status``)."""
         self._drain("cancelled by the emergency stop")
-        try:
-            self.arm.estop()
-        except ArmLabError as error:
-            log.exception("e-stop")
-            return str(error)
-        return ""
+        self.arm.estop(wait=wait)
 
     def cancel_pending(self, reason: str) -> None:
         """Drop the commands not yet started (they finish with ``reason`` as their error)."""

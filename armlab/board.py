@@ -9,7 +9,6 @@ horizontal lines 25 mm off the origin (y = −175, −125, …, 475). Layouts ar
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,6 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from armlab.errors import BadFileError
+from armlab.file_reading import MB, read_json
+from armlab.json_values import array, choice, integer, mapping, number, text
 
 BOARD_FORMAT = "armlab-board"
 BOARD_VERSION = 2
@@ -24,6 +25,17 @@ BOARD_VERSIONS = (1, 2)
 """Versions read: 1 had no name, tag family or extent."""
 BOARDS_DIR = Path(__file__).resolve().parents[1] / "resources" / "boards"
 DEFAULT_BOARD_NAME = "rob550"
+MAX_FILE_BYTES = MB
+"""Largest layout file read (the lab's holds 2 kB)."""
+MAX_BOARD_MM = 2000.0
+"""Largest distance of a tag, grid line, extent or fixture from the world origin (mm)."""
+GRID_PITCH_RANGE_MM = (10.0, 500.0)
+"""Grid pitches read (mm); a finer grid would have too many corners to check."""
+TAG_SIZE_RANGE_MM = (5.0, 500.0)
+"""Detection-square edges read (mm)."""
+TAG_FAMILIES = ("tag16h5", "tag25h9", "tag36h11", "tagCircle21h7", "tagCircle49h12", "tagCustom48h12",
+                "tagStandard41h12", "tagStandard52h13")
+"""The AprilTag families pupil-apriltags detects."""
 
 
 @dataclass(frozen=True)
@@ -118,39 +130,52 @@ def board_path(name_or_path: str | Path) -> Path:
 
 
 def _pair(doc: dict, key: str, default: tuple[float, float]) -> tuple[float, float]:
+    """``doc[key]`` as [low, high] (mm, within ±``MAX_BOARD_MM``, low < high), or ``default`` when absent."""
     if key not in doc:
         return default
-    low, high = (float(v) for v in doc[key])
-    if not (math.isfinite(low) and math.isfinite(high) and low < high):
+    low, high = (_board_mm(v, f"{key!r}[{i}]") for i, v in enumerate(array(doc[key], repr(key), 2)))
+    if low >= high:
         raise ValueError(f"{key!r} must be [low, high] with low < high")
     return low, high
 
 
+def _board_mm(value, what: str) -> float:
+    """A world coordinate on the board (mm)."""
+    return number(value, what, -MAX_BOARD_MM, MAX_BOARD_MM)
+
+
+def _tag(doc, index: int) -> TagSpec:
+    what = f"tag {index + 1}"
+    mapping(doc, what)
+    return TagSpec(integer(doc.get("id"), f"{what} 'id'", 0), _board_mm(doc.get("x"), f"{what} 'x'"),
+                   _board_mm(doc.get("y"), f"{what} 'y'"), _board_mm(doc.get("z", 0.0), f"{what} 'z'"),
+                   math.radians(number(doc.get("yaw_deg", 0.0), f"{what} 'yaw_deg'", -360.0, 360.0)),
+                   number(doc.get("size_mm", 25.0), f"{what} 'size_mm'", *TAG_SIZE_RANGE_MM))
+
+
+def _fixture(doc, index: int) -> Fixture:
+    what = f"fixture {index + 1}"
+    mapping(doc, what)
+    return Fixture(text(doc.get("name", what), f"{what} 'name'"), _pair(doc, "x", (0.0, 0.0)),
+                   _pair(doc, "y", (0.0, 0.0)), number(doc.get("top_mm"), f"{what} 'top_mm'", 0.0, MAX_BOARD_MM))
+
+
 def board_from_dict(doc: dict, name: str = DEFAULT_BOARD_NAME) -> BoardLayout:
-    """A layout from its JSON document; raises ValueError, KeyError or TypeError when malformed."""
-    if not isinstance(doc, dict):
-        raise ValueError("a board layout is a JSON object")
+    """A layout from its JSON document; raises ValueError when malformed."""
+    mapping(doc, "a board layout")
     if doc.get("format") != BOARD_FORMAT or doc.get("version") not in BOARD_VERSIONS:
         raise ValueError(f'expected "format": "{BOARD_FORMAT}", "version": {BOARD_VERSION}')
-    tags = tuple(
-        TagSpec(int(t["id"]), float(t["x"]), float(t["y"]), float(t.get("z", 0.0)),
-                math.radians(float(t.get("yaw_deg", 0.0))), float(t.get("size_mm", 25.0)))
-        for t in doc["tags"]
-    )
+    tags = tuple(_tag(t, i) for i, t in enumerate(array(doc.get("tags"), "'tags'")))
     if len(tags) < 3:
         raise ValueError("at least 3 tags are needed")
     if len({t.id for t in tags}) != len(tags):
         raise ValueError("tag ids must differ")
-    if not all(math.isfinite(v) for t in tags for v in (t.x, t.y, t.z, t.yaw)) or any(t.size_mm <= 0 for t in tags):
-        raise ValueError("tag positions must be finite and sizes positive")
-    fixtures = tuple(Fixture(str(f.get("name", f"fixture {i}")), _pair(f, "x", (0.0, 0.0)), _pair(f, "y", (0.0, 0.0)),
-                             float(f["top_mm"])) for i, f in enumerate(doc.get("fixtures", [])))
-    pitch = float(doc.get("grid_pitch", 50.0))
-    if not math.isfinite(pitch) or pitch <= 0:
-        raise ValueError("'grid_pitch' must be positive")
+    fixtures = tuple(_fixture(f, i) for i, f in enumerate(array(doc.get("fixtures", []), "'fixtures'")))
+    pitch = number(doc.get("grid_pitch", 50.0), "'grid_pitch'", *GRID_PITCH_RANGE_MM)
     grid_x, grid_y = _pair(doc, "grid_x", (-450.0, 450.0)), _pair(doc, "grid_y", (-175.0, 475.0))
     return BoardLayout(
-        tags=tags, name=str(doc.get("name", name)), tag_family=str(doc.get("tag_family", "tagStandard41h12")),
+        tags=tags, name=text(doc.get("name", name), "'name'"),
+        tag_family=choice(doc.get("tag_family", "tagStandard41h12"), TAG_FAMILIES, "'tag_family'"),
         grid_x=grid_x, grid_y=grid_y, grid_pitch=pitch,
         extent_x=_pair(doc, "extent_x", (grid_x[0] - pitch, grid_x[1] + pitch)),
         extent_y=_pair(doc, "extent_y", grid_y), fixtures=fixtures,
@@ -173,11 +198,11 @@ def load_board(name_or_path: str | Path) -> BoardLayout:
     """A board layout by shipped name (``rob550``) or from a JSON file; raises BadFileError naming the file."""
     path = board_path(name_or_path)
     try:
-        return board_from_dict(json.loads(path.read_text()), name=path.stem)
+        return board_from_dict(read_json(path, MAX_FILE_BYTES, "board layout"), name=path.stem)
     except FileNotFoundError as error:
         raise BadFileError(f"board layout {path} does not exist; give a layout file or one of {board_names()}") \
             from error
-    except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError) as error:
+    except (OSError, ValueError) as error:
         raise BadFileError(f"board layout {path} is not a valid layout ({error}); fix the file or choose another "
                            f"(shipped: {board_names()})") from error
 

@@ -1,14 +1,18 @@
 """Timed joint moves and gripper actions as step routines (joint angles rad, speeds rad/s, times s).
 
 A move's time comes from its largest joint displacement at a chosen maximum speed (each joint also kept under
-its own limit), as the lab's teach-and-repeat advice asks, so every move runs at a steady top speed.
+its own limit), as the lab's teach-and-repeat advice asks, so every move runs at a steady top speed. Every
+planned move (teach-and-repeat, pick and place, routes) passes ``move_to``, which refuses one that would run the
+arm into its own base or shoulder, before anything moves.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from armlab.errors import UnreachableError
 from armlab.kinematics.geometry import HOME, VELOCITY_LIMIT
+from armlab.routes import self_collision_on_way
 from armlab.routines import ARRIVAL_TOLERANCE, CommandDone, Routine, RoutineError, Sleep, Until
 
 MIN_MOVE_S = 0.3
@@ -40,9 +44,15 @@ def current_joints(station) -> np.ndarray:
 
 def move_to(station, q, max_speed: float) -> Routine:
     """Move to ``q`` (rad) with the time from the largest displacement at ``max_speed`` rad/s; wait until
-    every joint is within ARRIVAL_TOLERANCE of it (up to ``ARRIVAL_TIMEOUT`` s after the moving time)."""
+    every joint is within ARRIVAL_TOLERANCE of it (up to ``ARRIVAL_TIMEOUT`` s after the moving time).
+    Raises UnreachableError, before moving, when the arm would run into itself there or on the way."""
     q = np.asarray(q, float)
-    duration = move_time(current_joints(station), q, max_speed)
+    start = current_joints(station)
+    problem = self_collision_on_way(start, q)
+    if problem:
+        goal = ", ".join(f"{a:.0f}" for a in np.degrees(q))
+        raise UnreachableError(f"refused the move to joints ({goal})°: {problem}; nothing moved")
+    duration = move_time(start, q, max_speed)
     yield CommandDone(station.control.move(q, duration, duration / 4))
     yield Sleep(duration * 0.9)
     yield Until(lambda: float(np.max(np.abs(current_joints(station) - q))) < ARRIVAL_TOLERANCE,
@@ -65,7 +75,7 @@ def set_gripper(station, state: str, pressure: float = 0.5) -> Routine:
 def torque(station, on: bool) -> Routine:
     """Turn the arm's torque on or off (off: support the arm first; it can then be guided by hand)."""
     arm = station.arm
-    command = station.control.submit("torque " + ("on" if on else "off"), arm.torque_on if on else arm.torque_off)
+    command = station.control.torque(on)
     yield CommandDone(command)
     if arm.torque_enabled != on:
         raise RoutineError(f"the torque did not turn {'on' if on else 'off'}: {arm.status}")

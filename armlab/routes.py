@@ -2,9 +2,10 @@
 
 The driver moves every joint on one time profile, so a move between two joint poses follows the straight line
 between them in joint space. ``obstruction`` samples that line and reports the first thing seen that the tip
-would hit. The ways round: ``rise_first`` goes straight up to the goal's height (or over what is in the way,
-then across and down onto the goal); ``hub_route`` draws in toward the waist axis at the present height, turns
-the waist there, rises to the height of the goal, then goes out to it level.
+would hit; ``self_collision_on_way``, what of the arm would run into its own base or shoulder. The ways round:
+``rise_first`` goes straight up to the goal's height (or over what is in the way, then across and down onto the
+goal); ``hub_route`` draws in toward the waist axis at the present height, turns the waist there, rises to the
+height of the goal, then goes out to it level.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import math
 
 import numpy as np
 
+from armlab.kinematics.collision import self_collision
 from armlab.kinematics.fk import fk_pox
 from armlab.kinematics.ik import solve_ik
 from armlab.kinematics.pose import approach_angles
@@ -28,11 +30,34 @@ END_CLOSER_MM = 5.0
 """A move ending beside something (below its top) may pass this much closer to it than it ends (mm): coming
 down beside it, not sweeping in on the way (a held block reaches 27 mm from the tip)."""
 WAY_SAMPLES = 16
-"""Points along a move at which the tip is checked against what stands on the board."""
+"""Points along a move (its ends included) at which the arm is checked against what stands on the board and
+against itself."""
 HUB_RADIUS_MM = 110.0
 """Distance from the waist axis (mm) at which the tip turns round: inside every block and tower."""
 TILT_STEP = math.radians(18.0)
 """Pitch step (rad) by which a route pose tilts up when the pitch it keeps is out of reach."""
+
+
+def way_poses(q_from, q_to) -> list[np.ndarray]:
+    """The joint poses (rad) strictly between ``q_from`` and ``q_to`` at which a move between them is checked."""
+    q_from, q_to = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
+    return [q_from + s * (q_to - q_from) for s in np.linspace(0.0, 1.0, WAY_SAMPLES)[1:-1]]
+
+
+def self_collision_on_way(q_from, q_to) -> str | None:
+    """What of the arm would run into its own base or shoulder (``collision``) at ``q_to`` or on the joint-space
+    move there from ``q_from`` (rad), e.g. "at the goal, the tip would be inside the arm's base"; None when it
+    keeps clear. From a pose that already runs into it (one the arm was left in by hand) only the goal counts,
+    so the arm can always be moved out."""
+    problem = self_collision(q_to)
+    if problem:
+        return f"at the goal, {problem}"
+    if self_collision(q_from) is None:
+        for q in way_poses(q_from, q_to):
+            problem = self_collision(q)
+            if problem:
+                return f"on the way, {problem}"
+    return None
 
 
 def obstruction(q_from, q_to, things, hanging_mm: float = 0.0):
@@ -57,8 +82,8 @@ def obstruction(q_from, q_to, things, hanging_mm: float = 0.0):
     q_from, q_to = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
     start, end = fk_pox(q_from)[:3, 3], fk_pox(q_to)[:3, 3]
     ahead = [(thing, reach(thing)) for thing in things]
-    for s in np.linspace(0.0, 1.0, WAY_SAMPLES)[1:-1]:
-        tip = fk_pox(q_from + s * (q_to - q_from))[:3, 3]
+    for q in way_poses(q_from, q_to):
+        tip = fk_pox(q)[:3, 3]
         for thing, radius in ahead:
             if below_top(tip, thing) and distance(tip, thing) < radius:
                 return thing

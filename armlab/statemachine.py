@@ -2,8 +2,10 @@
 
 A behaviour is a step routine (``armlab.routines``). ``tick()`` — called ~100 times a second by the GUI's timer,
 or in a loop by the headless runner — polls the current routine's wait and resumes it when the wait is over;
-nothing in a tick blocks on hardware. ``estop()`` acts at once from the caller's thread: it turns the torque
-off, abandons the routine and stays in ``estop`` until the arm is initialised again.
+nothing in a tick blocks on hardware. ``estop()`` acts at once: it e-stops the arm (the torque-off broadcast
+goes out at once, the servos' confirmations follow on the arm's own thread), abandons the routine and stays in
+``estop`` until the arm is initialised again. Each tick also shows what the arm's thread reports by itself: the
+e-stop's confirmations, a lost serial port being reconnected, and its return.
 """
 
 from __future__ import annotations
@@ -50,6 +52,9 @@ class StateMachine:
         self._routine: Routine | None = None
         self._wait: Wait | None = None
         self._listeners: list[Listener] = []
+        self._estop_reason = ""
+        self._arm_news = ("", "")
+        """The arm's (e-stop status, link status) as last shown."""
 
     # --- observers ------------------------------------------------------------------------------------------
 
@@ -96,19 +101,40 @@ class StateMachine:
         self.control.cancel_pending("stopped")
         self._set(str(State.IDLE), status)
 
-    def estop(self, reason: str = "") -> None:
-        """Torque off on every servo now, drop the routine and all queued commands, stay in ``estop``."""
-        error = self.control.estop()
-        message = "EMERGENCY STOP — torque is off; support the arm, then Initialize to continue"
-        if reason:
-            message += f" ({reason})"
-        if error:
-            message += f"; warning: {error}"
+    def estop(self, reason: str = "", *, wait: bool = True) -> None:
+        """Torque off on every servo now, drop the routine and all queued commands, stay in ``estop``; returns at
+        once and never raises. The torque-off broadcast goes out from this thread, or with ``wait=False`` (the
+        GUI's thread, which must never wait for the bus) from the arm's e-stop thread; the status then follows the
+        servos' confirmations (``tick``)."""
+        self.control.estop(wait=wait)
         self._abandon()
-        self._set(str(State.ESTOP), message)
+        self._estop_reason = reason
+        self._set(str(State.ESTOP), self._estop_message())
+
+    def _estop_message(self) -> str:
+        arm = self.control.arm
+        reason = f" ({self._estop_reason})" if self._estop_reason else ""
+        progress = "; ".join(part for part in (arm.estop_status, arm.link_status) if part) or "torque off"
+        return f"EMERGENCY STOP{reason} — {progress}; support the arm, then Initialize to continue"
+
+    def _follow_arm(self) -> None:
+        """Show news from the arm's own thread: e-stop confirmations, a lost port, reconnecting, reconnected."""
+        arm = self.control.arm
+        news = (arm.estop_status, arm.link_status)
+        if news == self._arm_news:
+            return
+        was_lost = bool(self._arm_news[1])
+        self._arm_news = news
+        if self.state == State.ESTOP:
+            self._set(status=self._estop_message())
+        elif news[1]:
+            self._set(status=f"Arm: {news[1]}")
+        elif was_lost:
+            self._set(status="Arm reconnected" + ("" if arm.torque_enabled else "; torque is off: press Initialize"))
 
     def tick(self) -> None:
-        """Advance the current routine by at most one step."""
+        """Show the arm's news, then advance the current routine by at most one step."""
+        self._follow_arm()
         routine = self._routine
         if routine is None:
             return

@@ -75,7 +75,8 @@ class Station:
         save_calibration(self.calibration_path, calibration)
 
     def load_saved_calibration(self) -> None:
-        """Load the saved calibration if there is one; a bad file is reported in ``calibration_note``."""
+        """Load the saved calibration if there is one; a bad file is reported in ``calibration_note`` and the log,
+        left as it is, and the station starts uncalibrated."""
         if not self.calibration_path.exists():
             self.calibration_note = "not calibrated yet: press Calibrate"
             return
@@ -83,7 +84,8 @@ class Station:
             self.calibration = load_calibration(self.calibration_path)
             self.calibration_note = f"calibration of {self.calibration.created} loaded"
         except ArmLabError as error:
-            self.calibration_note = str(error)
+            self.calibration_note = f"not calibrated: {error}"
+            log.warning("%s", self.calibration_note)
 
     def close(self) -> None:
         """Stop everything in reverse order of start; safe to call twice."""

@@ -70,11 +70,14 @@ def first_motion_latency(arm: RX200, clock: WallClock, goal: np.ndarray, moving_
 
 
 def estop_time(arm: RX200, clock: WallClock, goal: np.ndarray) -> float:
-    """Wall seconds for ``estop()`` to get torque-off confirmed by every servo, in the middle of a move."""
+    """Wall seconds from ``estop()`` until every servo has confirmed torque off (the driver's state thread gets
+    the confirmations after the broadcast), in the middle of a move."""
     arm.set_positions(goal, 1.0, 0.2)
     clock.sleep(0.4)
     started = time.perf_counter()
     arm.estop()
+    while arm.estop_progress.pending:
+        time.sleep(0.0005)
     elapsed = time.perf_counter() - started
     arm.torque_on()
     return elapsed

@@ -6,8 +6,10 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from pathlib import Path
 
 from armlab.errors import ArmLabError
+from armlab.output_paths import output_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -16,9 +18,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run_label(args: argparse.Namespace) -> int:
-    """Handler of ``armlab label``: the tool's window (it needs a display)."""
+    """Handler of ``armlab label``: the tool's window (it needs a display), once it is sure the frame folder can
+    take the labels' truth.json (a missing or bad frame folder the tool itself reports)."""
     from armlab.gui.startup import display_problem
 
+    if Path(args.frame_dir).is_dir():
+        output_folder(args.frame_dir, "FRAME_DIR")
     problem = display_problem(os.environ, sys.platform)
     if problem:
         raise ArmLabError(problem.replace("the station window", "the labelling tool"))

@@ -415,8 +415,10 @@ class MainWindow(QMainWindow):
     # --- arm buttons -----------------------------------------------------------------------------------------
 
     def emergency_stop(self) -> None:
-        """Torque off on every servo at once, drop every routine and queued command."""
-        self.machine.estop()
+        """Torque off on every servo at once, drop every routine and queued command. Returns at once: the bus work
+        is the arm's own threads' (the broadcast, then each servo's confirmation), and the status line follows
+        the confirmations as they arrive."""
+        self.machine.estop(wait=False)
         self.direct = DirectControl(self.station.control)
 
     def initialize_arm(self) -> None:
@@ -436,7 +438,7 @@ class MainWindow(QMainWindow):
         if self.machine.state == State.ESTOP:
             self.say("E-stop is on: press Initialize to turn the torque on again")
             return
-        command = self.station.control.submit("torque on", self.station.arm.torque_on)
+        command = self.station.control.torque(True)
         self.watch.add("Torque on", command, lambda _: "Torque on — the arm holds where it is")
 
     def gripper(self, open_it: bool) -> None:

@@ -70,9 +70,10 @@ def plan_start(sim: bool, port: str | None, camera: str | None, find_port=None, 
 
 
 def build_station(plan: Plan, data_dir: Path, scene: str, seed: int, board: str | None = None,
-                  ideal_camera: bool = False):
+                  ideal_camera: bool = False, pace: float = 1.0):
     """The Station the plan asks for, on the board ``board`` names (or the one the data folder remembers); a
-    simulated one's camera renders cleanly with ``ideal_camera``."""
+    simulated one's camera renders cleanly with ``ideal_camera`` and its clock runs ``pace`` simulated seconds per
+    real second."""
     from armlab.station import build_hardware_station, build_simulated_station, choose_board
 
     layout, note = choose_board(data_dir, board)
@@ -86,7 +87,7 @@ def build_station(plan: Plan, data_dir: Path, scene: str, seed: int, board: str 
         objects = make_scene(name, level, seed)
     except ValueError as error:
         raise ArmLabError(f"--scene: {error}") from None
-    return build_simulated_station(data_dir, scene=objects, seed=seed, pace=1.0, board=layout,
+    return build_simulated_station(data_dir, scene=objects, seed=seed, pace=pace, board=layout,
                                    ideal_camera=ideal_camera)
 
 
@@ -135,7 +136,7 @@ def run(args) -> int:
     log.info("%s; data in %s", plan.note, data_dir)
     try:
         station = build_station(plan, data_dir, args.scene, args.seed, getattr(args, "board", None),
-                                getattr(args, "ideal_camera", False))
+                                getattr(args, "ideal_camera", False), getattr(args, "pace", 1.0))
     except ArmLabError as error:
         log.error("the station could not start: %s", error)
         QMessageBox.critical(None, APP_NAME, f"The station could not start:\n\n{error}")

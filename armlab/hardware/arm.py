@@ -8,19 +8,27 @@ Start-up follows the Interbotix driver: ping, torque off, EEPROM values in YAML 
 operating modes (arm: position with a time-based profile; gripper: PWM), profile registers after the mode,
 torque on. Unlike Interbotix it writes Goal Position = Present Position and Goal PWM = 0 before any torque
 on, so nothing moves; it reboots servos found in error at start-up, and restores every RAM setting after a
-reboot or a reconnect.
+reboot or a reconnect. Under reply loss the whole start-up is run again, up to ``START_ATTEMPTS`` times. Goal
+positions are always inside each servo's Min/Max Position Limit (a servo refuses a goal one count beyond).
 
 A background thread sync-reads position, velocity and effort of IDs 1, 2, 4, 5, 6, 7 at ``state_rate_hz``
 (clock time) and temperature, voltage and Hardware Error Status of every servo at ``health_rate_hz``. A failed
 read is counted and publishes nothing, so the latest ``JointState`` is always a real measurement (check its
 ``timestamp``). The same thread stops the gripper's PWM at the finger limits or when it stalls.
+
+The same thread keeps the arm safe without anyone calling again. An e-stop is a state (``EStopProgress``), not
+a message: one Sync Write of Torque Enable = 0 goes out at once, then the thread writes it to every servo that
+has not confirmed it (a direct write's status packet is the confirmation) until it does — after a reconnect
+too — and ``status`` says which servos have; only ``torque_on`` ends it. When the serial port is lost the thread
+reopens it every ``RECONNECT_PERIOD`` s of clock time (commands are refused meanwhile, saying so) and restores
+the servos' RAM, keeping the torque off during an e-stop.
 """
 
 from __future__ import annotations
 
 import logging
 import threading
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -37,6 +45,7 @@ from armlab.hardware.control_table import (
     radians_to_position,
 )
 from armlab.hardware.dynamixel import DynamixelBus, PingInfo, PortLostError, ServoError, hardware_error_names
+from armlab.kinematics.collision import self_collision
 from armlab.kinematics.geometry import JOINT_LOWER, JOINT_NAMES, JOINT_UPPER, VELOCITY_LIMIT
 from armlab.kinematics.gripper import MAX_OPENING, MIN_OPENING, opening_from_angle
 
@@ -80,6 +89,8 @@ EEPROM_CONFIG = {
     for sid, drive, low, high, secondary in _EEPROM_ROWS
 }
 """EEPROM written at start-up, per servo in Interbotix YAML order (ID and Baud_Rate are not written)."""
+POSITION_LIMITS = {sid: (regs["Min_Position_Limit"], regs["Max_Position_Limit"]) for sid, regs in EEPROM_CONFIG.items()}
+"""Servo ID → (Min, Max Position Limit) in counts, as start-up writes them; every goal is kept inside."""
 
 POSITION_MODE, PWM_MODE = 3, 16
 REVERSE_BIT, TIME_PROFILE_BIT = 0x01, 0x04
@@ -111,6 +122,10 @@ STATE_WAIT_PERIODS = 50
 """How many read periods a command waits for a fresh state when the latest is older than that."""
 CATCH_UP_PERIODS = 10
 """A read cycle that overran (retries after a lost reply) is made up by reading back to back, at most this many."""
+START_ATTEMPTS = 3
+"""How many times the whole start-up is run before it gives up (every transaction in it has its own retries)."""
+RECONNECT_PERIOD = 1.0
+"""Clock seconds between the state thread's attempts to reopen a lost serial port."""
 
 
 def _profile_ms(moving_time: float, accel_time: float) -> tuple[int, int]:
@@ -178,6 +193,29 @@ class ReadStats:
     last_error: str
 
 
+@dataclass(frozen=True)
+class EStopProgress:
+    """An e-stop in force: the servos (IDs) that have confirmed Torque Enable = 0 since it began, and those that
+    have failed to answer at least once."""
+
+    confirmed: frozenset[int] = frozenset()
+    unanswered: frozenset[int] = frozenset()
+
+    @property
+    def pending(self) -> tuple[int, ...]:
+        """The servos still to confirm, by ID."""
+        return tuple(sid for sid in ALL_IDS if sid not in self.confirmed)
+
+
+@dataclass(frozen=True)
+class _Reconnection:
+    """The state thread reopening a lost port: when it tries next (clock s), attempts so far, the last failure."""
+
+    next_try: float
+    attempts: int = 0
+    error: str = ""
+
+
 @dataclass
 class _GripperMotion:
     direction: int
@@ -199,8 +237,8 @@ class _Counters:
 class RX200:
     """The RX200 arm on a Dynamixel bus (a U2D2 port or the virtual chain's pty).
 
-    ``start()`` runs the start-up sequence and the state thread; ``stop()`` ends them and closes the port.
-    Commands may come from any thread; ``estop()`` overtakes routine bus traffic.
+    ``start()`` runs the start-up sequence (up to ``start_attempts`` times) and the driver's threads; ``stop()``
+    ends them and closes the port. Commands may come from any thread; ``estop()`` overtakes routine bus traffic.
     """
 
     def __init__(
@@ -212,11 +250,13 @@ class RX200:
         health_rate_hz: float = 2.0,
         latency_ms: float | None = None,
         retries: int = 2,
+        start_attempts: int = START_ATTEMPTS,
     ):
         self.clock = clock or WallClock()
         self.bus = DynamixelBus(port_name, names=SERVO_NAMES, retries=retries, latency_ms=latency_ms, clock=self.clock)
         self.state_period = 1.0 / state_rate_hz
         self.health_period = 1.0 / health_rate_hz
+        self.start_attempts = start_attempts
         self.servos: dict[int, PingInfo] = {}
         self._state: JointState | None = None
         self._health: tuple[ServoHealth, ...] = ()
@@ -226,7 +266,17 @@ class RX200:
         self._counters = _Counters()
         self._profile: tuple[int, int] | None = None
         self._torque_on = False
-        self._estopped = False
+        self._estop: EStopProgress | None = None
+        self._estops = 0
+        """E-stops so far: a torque on asked for before the latest one is refused (``torque_on``)."""
+        self._estop_lock = self.clock.lock()
+        """Held (never across bus traffic) while the e-stop state changes."""
+        self._torque_lock = self.clock.lock()
+        """Held while the state thread re-sends an e-stop's torque off and while an e-stop ends, so that no stale
+        torque off lands once the torque is on again."""
+        self._estop_wanted = self.clock.event()
+        """Set by ``estop(wait=False)`` for the e-stop thread to send the broadcast."""
+        self._reconnection: _Reconnection | None = None
         self._gripper: _GripperMotion | None = None
         self._gripper_status = "idle"
         self._command_lock = self.clock.lock()
@@ -234,28 +284,39 @@ class RX200:
         """Held while deciding on and writing the gripper's PWM (commands and the state thread's stops)."""
         self._stop = threading.Event()
         self._thread = None
+        self._estop_thread = None
 
     # --- life cycle -----------------------------------------------------------------------------------------
 
     def start(self) -> RX200:
-        """Open the port, configure every servo as Interbotix does (no motion), start the state thread."""
+        """Open the port, configure every servo as Interbotix does (no motion), start the state and e-stop threads.
+
+        Every transaction has its own retries, yet under heavy reply loss one of the hundred or so can still
+        fail; the whole start-up is then run again, up to ``start_attempts`` times, before the last failure is
+        raised (a ServoError naming it and how many attempts failed).
+        """
         self.bus.open()
         try:
-            self._start_up()
+            self._start_up_retried()
         except BaseException:
             self.bus.close()
             raise
         self._stop.clear()
+        self._estop_wanted.clear()
         self._thread = self.clock.thread(self._run, "rx200-state")
+        self._estop_thread = self.clock.thread(self._run_estops, "rx200-estop")
         self._thread.start()
+        self._estop_thread.start()
         return self
 
     def stop(self) -> None:
-        """Stop the state thread and close the port (servos keep their torque state)."""
+        """Stop the driver's threads and close the port (servos keep their torque state)."""
         self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
-            self._thread = None
+        self._estop_wanted.set()
+        for thread in (self._thread, self._estop_thread):
+            if thread is not None:
+                thread.join(timeout=5.0)
+        self._thread = self._estop_thread = None
         self.bus.close()
 
     def __enter__(self) -> RX200:
@@ -263,6 +324,23 @@ class RX200:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+    def _start_up_retried(self) -> None:
+        for attempt in range(1, self.start_attempts + 1):
+            try:
+                self._start_up()
+                return
+            except PortLostError:
+                raise
+            except ServoError as exc:
+                if attempt < self.start_attempts:
+                    log.warning("RX200 start-up attempt %d of %d failed, starting again: %s", attempt,
+                                self.start_attempts, exc)
+                elif attempt == 1:
+                    raise
+                else:
+                    raise ServoError(f"RX200 start-up failed {attempt} times in a row; the last time: {exc}",
+                                     servo_id=exc.servo_id, joint=exc.joint) from exc
 
     def _start_up(self) -> None:
         bus = self.bus
@@ -318,23 +396,37 @@ class RX200:
             self.bus.write(sid, "Profile_Acceleration", accel_ms)
         self._profile = (velocity_ms, accel_ms)
 
-    def _enable_torque(self) -> None:
-        """Torque on without motion: goals set to the present positions and the gripper's PWM to 0 first."""
+    def _enable_torque(self, *, end_estop: bool = False, estops_seen: int | None = None) -> None:
+        """Torque on without motion: goals set to the present positions and the gripper's PWM to 0 first.
+
+        ``end_estop`` ends an e-stop first (``torque_on``), unless another e-stop came after the ``estops_seen``-th
+        (the torque on was asked for before it). During an e-stop, or if one begins meanwhile, it is abandoned
+        (HardwareError) before the next servo's torque goes on.
+        """
         bus = self.bus
+        if end_estop:
+            with self._torque_lock, self._estop_lock:
+                if estops_seen is not None and estops_seen != self._estops:
+                    raise HardwareError("torque on cancelled: the emergency stop was pressed after it was asked "
+                                        "for; press Initialize again to resume.")
+                self._estop = None
         for sid in POSITION_IDS:
             bus.write(sid, "Goal_Position", bus.read(sid, "Present_Position"))
         bus.write(GRIPPER_ID, "Goal_PWM", 0)
         for sid in ALL_IDS:
+            if self.estopped:
+                raise HardwareError("torque on abandoned: the arm is e-stopped; turn torque on again to resume.")
             bus.write(sid, "Torque_Enable", 1)
         self._gripper = None
         self._gripper_status = "idle"
         self._torque_on = True
-        self._estopped = False
 
     def _restore_ram(self) -> None:
-        """Re-write every RAM setting a reboot or power loss resets: profiles, gripper PWM, torque."""
+        """Re-write every RAM setting a reboot or power loss resets: profiles, gripper PWM, and the torque unless
+        the arm is e-stopped."""
         self._write_profiles(*(self._profile or _profile_ms(DEFAULT_MOVING_TIME, DEFAULT_ACCEL_TIME)))
-        self._enable_torque()
+        if not self.estopped:
+            self._enable_torque()
 
     # --- state ----------------------------------------------------------------------------------------------
 
@@ -366,11 +458,54 @@ class RX200:
 
     @property
     def torque_enabled(self) -> bool:
-        return self._torque_on
+        return self._torque_on and not self.estopped
+
+    @property
+    def estopped(self) -> bool:
+        """True from an e-stop until ``torque_on``."""
+        return self._estop is not None
+
+    @property
+    def estop_progress(self) -> EStopProgress | None:
+        """The e-stop in force (which servos have confirmed torque off), or None."""
+        return self._estop
+
+    @property
+    def estop_status(self) -> str:
+        """'' unless e-stopped, else which servos have confirmed torque off and which are being retried, e.g.
+        'torque off confirmed by 6 of 7 servos; retrying servo 4 (elbow)'."""
+        progress = self._estop
+        if progress is None:
+            return ""
+        pending = progress.pending
+        if not pending:
+            return f"torque off confirmed by all {len(ALL_IDS)} servos"
+        retrying = "every servo" if len(pending) == len(ALL_IDS) else ", ".join(map(self.bus.label, pending))
+        return f"torque off confirmed by {len(progress.confirmed)} of {len(ALL_IDS)} servos; retrying {retrying}"
+
+    @property
+    def link_status(self) -> str:
+        """'' while the serial port works, else what is wrong with it and that the state thread reconnects."""
+        attempt = self._reconnection
+        lost = self.bus.lost
+        if attempt is None and not lost:
+            return ""
+        every = f"every {RECONNECT_PERIOD:g} s"
+        if attempt is not None and attempt.error and not lost:
+            return f"serial port {self.bus.port_name} is back but {attempt.error.rstrip('.')}; reconnecting {every}"
+        tried = f" ({attempt.attempts} tried)" if attempt is not None and attempt.attempts else ""
+        return f"{self.bus.lost_description}; reconnecting {every}{tried}"
 
     @property
     def status(self) -> str:
         """One line for the status bar: what is wrong and what to do, or 'ok'."""
+        link = self.link_status
+        progress = self._estop
+        if progress is not None:
+            advice = link or ("" if progress.pending else "turn torque on to resume")
+            return "; ".join(part for part in (f"e-stopped: {self.estop_status}", advice) if part)
+        if link:
+            return link
         try:
             self.bus.check_open()
         except ServoError as exc:
@@ -382,8 +517,6 @@ class RX200:
             if self.bus.simulated:
                 return f"{names} not answering (in simulation: a fault of the simulated chain, no cable to check)"
             return f"{names} not answering — check its power and daisy-chain cable"
-        if self._estopped:
-            return "e-stopped: torque is off; turn torque on to resume"
         if not self._torque_on:
             return "torque off: the arm can be moved by hand"
         return "ok"
@@ -392,7 +525,7 @@ class RX200:
         next_cycle = next_health = self.clock.now()
         while not self._stop.is_set():
             now = self.clock.now()
-            if not self.bus.lost:
+            if self._supervise(now):
                 self._cycle(now >= next_health)
                 if now >= next_health:
                     next_health = now + self.health_period
@@ -402,6 +535,40 @@ class RX200:
                 self.clock.sleep(delay)
             elif delay < -CATCH_UP_PERIODS * self.state_period:
                 next_cycle = self.clock.now()  # too far behind: give up the missed slots
+
+    def _supervise(self, now: float) -> bool:
+        """Keep the port and the e-stop going; True when the joint state can be read."""
+        try:
+            linked = self._keep_linked(now)
+            self._confirm_estop()
+        except Exception as exc:  # the thread must survive anything; the log keeps the traceback
+            self._counters.last_error = f"arm supervision failed: {exc}"
+            log.exception("arm supervision failed")
+            return False
+        return linked
+
+    def _keep_linked(self, now: float) -> bool:
+        """Notice a lost port and reopen it every RECONNECT_PERIOD s; True while the port works."""
+        if self._reconnection is None:
+            if not self.bus.lost:
+                return True
+            log.warning("%s; reconnecting every %g s", self.bus.lost_description, RECONNECT_PERIOD)
+            self._reconnection = _Reconnection(next_try=now + RECONNECT_PERIOD)
+            return False
+        if now < self._reconnection.next_try:
+            return False
+        with self._command_lock:
+            attempt = self._reconnection
+            if attempt is None or not (self.bus.lost or attempt.error):  # reconnected by a call meanwhile
+                self._reconnection = None
+                return True
+            try:
+                self._reopen()
+            except HardwareError as exc:
+                self._reconnection = _Reconnection(now + RECONNECT_PERIOD, attempt.attempts + 1, str(exc))
+                return False
+        log.info("serial port %s reconnected after %d attempt(s)", self.bus.port_name, attempt.attempts + 1)
+        return True
 
     def _cycle(self, poll_health: bool) -> None:
         c = self._counters
@@ -501,13 +668,20 @@ class RX200:
 
     # --- commands -------------------------------------------------------------------------------------------
 
-    def _check_ready(self) -> None:
-        """Refuse commands while the port is lost, a servo is in error, or torque is off."""
+    def _check_link(self) -> None:
+        """Refuse commands (PortLostError saying so) while the port is lost or being reconnected."""
+        link = self.link_status
+        if link:
+            raise PortLostError(f"command refused: {link}.")
         self.bus.check_open()
+
+    def _check_ready(self) -> None:
+        """Refuse commands while the port is lost, a servo is in error, the arm is e-stopped or torque is off."""
+        self._check_link()
         if self.hardware_errors:
             sid, bits = next(iter(self.hardware_errors.items()))
             raise self.bus.hardware_error(sid, bits, "command refused")
-        if self._estopped:
+        if self.estopped:
             raise HardwareError("command refused: the arm is e-stopped (torque off); turn torque on to resume.")
         if not self._torque_on:
             raise HardwareError("command refused: torque is off; turn torque on first.")
@@ -525,8 +699,9 @@ class RX200:
     def check_command(self, q, moving_time: float, accel_time: float) -> np.ndarray:
         """Validate a joint command; returns it as an array or raises UnreachableError saying why.
 
-        Every angle must lie within the joint limits, and |Δq| / moving_time (from the measured position)
-        within each joint's speed limit. The accel time must be at most half the moving time.
+        Every angle must lie within the joint limits, the pose must keep the arm out of its own base and
+        shoulder (``kinematics.collision``), and |Δq| / moving_time (from the measured position) within each
+        joint's speed limit. The accel time must be at most half the moving time.
         """
         q = np.asarray(q, dtype=float)
         if q.shape != (5,) or not np.all(np.isfinite(q)):
@@ -541,6 +716,9 @@ class RX200:
                     f"{joint} target {angle:.3f} rad is outside its limits [{low:.3f}, {high:.3f}] rad; "
                     f"nothing was moved."
                 )
+        collision = self_collision(q)
+        if collision:
+            raise UnreachableError(f"the goal is refused: {collision}; nothing was moved.")
         travel = np.abs(q - self.measured_positions())
         for joint, distance, limit in zip(JOINT_NAMES, travel, VELOCITY_LIMIT, strict=True):
             if distance / moving_time > limit:
@@ -565,43 +743,104 @@ class RX200:
             profile = _profile_ms(moving_time, accel_time)
             if profile != self._profile:
                 self._write_profiles(*profile)
-            self.bus.sync_write(
-                "Goal_Position", {sid: radians_to_position(a) for sid, a in zip(ARM_IDS, q, strict=True)}
-            )
+            goals = {sid: radians_to_position(a, *POSITION_LIMITS[sid]) for sid, a in zip(ARM_IDS, q, strict=True)}
+            self.bus.sync_write("Goal_Position", goals)
 
     def torque_off(self) -> None:
         """Torque off on every servo: the arm goes limp and can be moved by hand (support it first)."""
         with self._command_lock:
+            self._check_link()
             self._torque_on = False
             self._gripper = None
             for sid in ALL_IDS:
                 self.bus.write(sid, "Torque_Enable", 0, ignore_alert=True)
 
-    def torque_on(self) -> None:
-        """Torque on where the arm is now (goals = present positions), ending an e-stop."""
+    @property
+    def estop_count(self) -> int:
+        """How many e-stops there have been (pass it to ``torque_on`` when asking for it to run later)."""
+        return self._estops
+
+    def torque_on(self, estops_seen: int | None = None) -> None:
+        """Torque on where the arm is now (goals = present positions), ending an e-stop; refused when ``estops_seen``
+        (``estop_count`` when it was asked for) is given and an e-stop has come since."""
         with self._command_lock:
-            self.bus.check_open()
-            self._enable_torque()
+            self._check_link()
+            self._enable_torque(end_estop=True, estops_seen=estops_seen)
 
-    def estop(self) -> None:
-        """Torque off on every servo now, ahead of any other bus traffic; commands are refused afterwards.
+    def estop(self, *, wait: bool = True) -> None:
+        """E-stop: torque off on every servo now; commands are refused until ``torque_on``. Never raises.
 
-        One Sync Write reaches all servos at once; each then confirms with its own write. Raises ServoError
-        listing servos that did not confirm (the Sync Write still reached them if the bus works).
+        The arm is e-stopped from the first line. One Sync Write of Torque Enable = 0, ahead of routine bus
+        traffic, reaches every servo that listens: sent from the calling thread, or with ``wait=False`` from the
+        driver's e-stop thread, so that the caller never waits for the bus. The state thread then writes it to
+        each servo until that servo confirms, after a reconnect too; ``estop_status`` says which have.
         """
-        self._estopped = True
-        self._torque_on = False
-        self._gripper = None
-        failures = []
-        with self.bus.urgent():
-            self.bus.sync_write("Torque_Enable", {sid: 0 for sid in ALL_IDS}, urgent=True)
-            for sid in ALL_IDS:
+        with self._estop_lock:
+            self._estop = EStopProgress()
+            self._estops += 1
+            self._torque_on = False
+            self._gripper = None
+        if wait or self._estop_thread is None:
+            self._broadcast_torque_off(ALL_IDS)
+        else:
+            self._estop_wanted.set()
+
+    def _run_estops(self) -> None:
+        """The e-stop thread: send the broadcast of every ``estop(wait=False)``."""
+        while True:
+            self._estop_wanted.wait()
+            if self._stop.is_set():
+                return
+            self._estop_wanted.clear()
+            self._broadcast_torque_off(ALL_IDS)
+
+    def _broadcast_torque_off(self, ids) -> None:
+        """One Sync Write of Torque Enable = 0 to ``ids`` ahead of routine traffic (servos do not confirm it);
+        if it cannot go out, the state thread's retries still reach every servo."""
+        try:
+            self.bus.sync_write("Torque_Enable", {sid: 0 for sid in ids}, urgent=True)
+        except ServoError as exc:
+            log.warning("e-stop broadcast not sent (%s); torque off is retried servo by servo", exc)
+
+    def _confirm_estop(self) -> None:
+        """State thread: Torque Enable = 0 again to every e-stopped servo that has not confirmed it, as one Sync
+        Write to them all and then a direct write to each, whose status packet is the confirmation."""
+        progress = self._estop
+        if progress is None or not progress.pending or self.bus.lost:
+            return
+        with self._torque_lock:
+            if self._estop is None:
+                return
+            self._broadcast_torque_off(progress.pending)
+        for sid in progress.pending:
+            with self._torque_lock:
+                if self._estop is None:
+                    return
                 try:
-                    self.bus.write(sid, "Torque_Enable", 0, ignore_alert=True, retries=1, urgent=True)
+                    self.bus.write(sid, "Torque_Enable", 0, ignore_alert=True, retries=0)
+                except PortLostError:
+                    return
                 except ServoError as exc:
-                    failures.append(str(exc))
-        if failures:
-            raise ServoError("e-stop: torque-off not confirmed by " + "; ".join(failures))
+                    self._note_torque_off(sid, exc)
+                    continue
+                self._note_torque_off(sid)
+
+    def _note_torque_off(self, sid: int, failure: ServoError | None = None) -> None:
+        """Record servo ``sid``'s answer to an e-stop's torque off: confirmed, or ``failure``."""
+        with self._estop_lock:
+            progress = self._estop
+            if progress is None:
+                return
+            late = sid in progress.unanswered
+            if failure is None:
+                self._estop = replace(progress, confirmed=progress.confirmed | {sid})
+            elif not late:
+                self._estop = replace(progress, unanswered=progress.unanswered | {sid})
+        if failure is None and late:
+            log.info("e-stop: %s confirmed torque off at last", self.bus.label(sid))
+        elif failure is not None and not late:
+            log.warning("e-stop: %s did not confirm torque off (%s); retrying until it does", self.bus.label(sid),
+                        failure)
 
     def reboot_servos(self, ids=None) -> list[int]:
         """Reboot servos in error (or ``ids``), then restore every RAM setting; returns the IDs rebooted.
@@ -610,7 +849,7 @@ class RX200:
         the gripper's PWM and torque are written again.
         """
         with self._command_lock:
-            self.bus.check_open()
+            self._check_link()
             if ids is None:
                 ids = [sid for sid in ALL_IDS if self._read_error(sid)]
             ids = sorted(set(ids) | ({MASTER_ID, SHADOW_ID} if {MASTER_ID, SHADOW_ID} & set(ids) else set()))
@@ -652,16 +891,24 @@ class RX200:
                 raise self.bus.hardware_error(sid, bits, "still in error after reboot")
 
     def reconnect(self) -> None:
-        """Reopen a lost port, check every servo answers, and restore the RAM settings (torque as before)."""
+        """Reopen a lost port, check every servo answers, and restore the RAM settings: torque as before, but
+        during an e-stop it stays off and is sent again first. The state thread does this by itself every
+        ``RECONNECT_PERIOD`` s once the port is lost; raises (ServoError) while it cannot."""
         with self._command_lock:
-            torque = self._torque_on
-            self.bus.reconnect()
-            for sid in ALL_IDS:
-                self.servos[sid] = self.bus.ping(sid)
-            if torque:
-                self._restore_ram()
-            self._counters.consecutive = 0
-            self._counters.missing = []
+            self._reopen()
+
+    def _reopen(self) -> None:
+        """``reconnect`` with the command lock held."""
+        self.bus.reconnect()
+        if self.estopped:
+            self._broadcast_torque_off(ALL_IDS)
+        for sid in ALL_IDS:
+            self.servos[sid] = self.bus.ping(sid)
+        if self._torque_on:
+            self._restore_ram()
+        self._reconnection = None
+        self._counters.consecutive = 0
+        self._counters.missing = []
 
     # --- gripper --------------------------------------------------------------------------------------------
 

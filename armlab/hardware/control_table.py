@@ -170,9 +170,19 @@ def to_unsigned(value: int, size: int) -> int:
     return value & ((1 << (8 * size)) - 1)
 
 
-def radians_to_position(angle: float) -> int:
-    """Goal Position counts for a joint angle in rad (2048 = 0 rad, 4096 counts per turn), rounded."""
-    return int(round(POSITION_CENTRE + angle / POSITION_RAD_PER_COUNT))
+def common_register(name: str) -> Register | None:
+    """The register ``name`` if every known model has it at the same address and size (e.g. Torque_Enable),
+    else None: where it is on a servo whose model has not been read yet."""
+    regs = [table.get(name) for table in CONTROL_TABLES.values()]
+    if any(reg is None for reg in regs) or len({(reg.address, reg.size) for reg in regs}) != 1:
+        return None
+    return regs[0]
+
+
+def radians_to_position(angle: float, low: int, high: int) -> int:
+    """Goal Position counts for a joint angle in rad (2048 = 0 rad, 4096 counts per turn): the nearest count
+    inside the servo's Min/Max Position Limit [``low``, ``high``] (counts), which refuses a goal beyond them."""
+    return min(max(int(round(POSITION_CENTRE + angle / POSITION_RAD_PER_COUNT)), low), high)
 
 
 def position_to_radians(counts: int) -> float:

@@ -8,6 +8,8 @@ servo chain's pty is checked as given.
 from __future__ import annotations
 
 import os
+import re
+from pathlib import Path
 
 from serial.tools import list_ports
 
@@ -22,7 +24,11 @@ WANTED_LATENCY_MS = 1.0
 MIN_FIRMWARE = 42
 """Time-based profiles (Drive Mode bit 2) need firmware V42 or later."""
 TEMPERATURE_MARGIN_C = 10
-UDEV_HINT = "install the udev rule (instructions at the top of resources/99-armlab-u2d2.rules)"
+UDEV_RULE = Path(__file__).resolve().parents[2] / "resources" / "70-armlab-u2d2.rules"
+UDEV_HINT = f"install the udev rule (instructions at the top of resources/{UDEV_RULE.name})"
+UDEV_RULES_DIR = Path("/etc/udev/rules.d")
+OPEN_TO_ALL = re.compile(r'ATTRS\{idProduct\}=="6014".*MODE:?="0?666"|MODE:?="0?666".*ATTRS\{idProduct\}=="6014"')
+"""A udev rule line giving FTDI 6014 adapters (the U2D2) to every user."""
 
 
 def render(checks: list[Check]) -> str:
@@ -74,6 +80,9 @@ def _find_port(checks: list[Check]) -> str | None:
         )
         return None
     checks.append(Check("U2D2 adapter", "ok", ", ".join(adapters)))
+    rule = udev_rule_check()
+    if rule is not None:
+        checks.append(rule)
     if os.path.realpath(U2D2_LINK) in adapters:
         checks.append(Check("ttyDXL link", "ok", f"{U2D2_LINK} → {os.path.realpath(U2D2_LINK)}"))
         return U2D2_LINK
@@ -88,8 +97,37 @@ def _permission_check(port: str) -> Check:
         "permissions",
         "problem",
         f"no read/write access to {port}",
-        UDEV_HINT + " (MODE 0666), or `sudo usermod -aG dialout $USER` and log in again",
+        UDEV_HINT + " (it gives the port to the user at the computer and the dialout group), or "
+        "`sudo usermod -aG dialout $USER` and log in again",
     )
+
+
+def udev_rule_check(rules_dir: Path = UDEV_RULES_DIR) -> Check | None:
+    """A warning for installed udev rules that let every user open the U2D2 (mode 0666, as older ArmLab and
+    Interbotix rules do), ok when the station's rule is installed unchanged, None when neither is there (the
+    ttyDXL and permission checks then say how to install it)."""
+    if not rules_dir.is_dir():
+        return None
+    open_to_all = [f"{path}:{number}" for path in sorted(rules_dir.glob("*.rules"))
+                   for number, line in enumerate(_lines(path), 1)
+                   if OPEN_TO_ALL.search(line) and not line.lstrip().startswith("#")]
+    if open_to_all:
+        return Check("udev rule", "warning", f"{', '.join(open_to_all)} lets every user open the U2D2 (mode 0666)",
+                     f"delete that rule (sudo rm the file, or edit the line), then {UDEV_HINT}")
+    installed = rules_dir / UDEV_RULE.name
+    if not installed.exists():
+        return None
+    if _lines(installed) != _lines(UDEV_RULE):
+        return Check("udev rule", "warning", f"{installed} differs from the station's {UDEV_RULE.name}",
+                     f"install the current one: {UDEV_HINT}")
+    return Check("udev rule", "ok", f"{installed} is the station's")
+
+
+def _lines(path: Path) -> list[str]:
+    try:
+        return path.read_text(errors="replace").splitlines()
+    except OSError:
+        return []
 
 
 def _latency_check(port: str) -> Check:

@@ -1,15 +1,16 @@
 """A Dynamixel Protocol 2.0 servo bus on dynamixel-sdk: ping, named register read/write, sync read/write, reboot.
 
-Every servo's model is read by ping before its registers are touched, and registers are found by name in that
-model's control table (``control_table.py``). Every failure becomes a ``ServoError`` whose message names the
-servo ID and joint, what failed and what to do: the SDK's communication result, the status packet's error
-number, or, when a reply carries the Alert bit, the Hardware Error Status bits. Transient communication errors
-are retried a bounded number of times. Protocol 2.0 has no sequence numbers, so after a failed transaction the
-line must stay quiet (after a timeout, for a whole reply timeout) before the next request expecting replies, and
-a transaction that leaves unread bytes behind, or gets a reply of the wrong length, counts as failed: a late
-reply is not taken for the answer to a later request. A sync read succeeds for every listed servo or raises:
-partial or stale data is never returned. A vanished serial device raises ``PortLostError`` until
-``reconnect()``.
+Every servo's model is read by ping before its registers are read or written, and registers are found by name in
+that model's control table (``control_table.py``); only a Sync Write of a register that every model has in the
+same place (an e-stop's Torque Enable) goes out without waiting for pings. Every failure becomes a
+``ServoError`` whose message names the servo ID and joint, what failed and what to do: the SDK's communication
+result, the status packet's error number, or, when a reply carries the Alert bit, the Hardware Error Status bits.
+Transient communication errors are retried a bounded number of times. Protocol 2.0 has no sequence numbers, so
+after a failed transaction the line must stay quiet (after a timeout, for a whole reply timeout) before the next
+request expecting replies, and a transaction that leaves unread bytes behind, or gets a reply of the wrong length,
+counts as failed: a late reply is not taken for the answer to a later request. A sync read succeeds for every
+listed servo or raises: partial or stale data is never returned. A vanished serial device raises
+``PortLostError`` until ``reconnect()``.
 
 Transactions are serialised by a lock with an urgent lane (``bus.urgent()``), so an e-stop waits for at most
 the one transaction in flight, never behind a queue of routine reads.
@@ -34,6 +35,7 @@ from armlab.hardware.control_table import (
     MODEL_NAMES,
     STATUS_ERRORS,
     Register,
+    common_register,
     table_for,
     to_signed,
     to_unsigned,
@@ -337,14 +339,16 @@ class DynamixelBus:
         """True when the servos are the virtual chain's (on a simulated clock): there is no cable to check."""
         return getattr(self.clock, "simulated", False)
 
+    @property
+    def lost_description(self) -> str:
+        """What a lost port means and what to check, e.g. 'serial port /dev/ttyDXL lost — check the U2D2 USB cable'."""
+        advice = "the simulated chain's port was closed" if self.simulated else "check the U2D2 USB cable"
+        return f"serial port {self.port_name} lost — {advice}"
+
     def _lost_error(self, exc: BaseException | None = None) -> PortLostError:
         self._lost = True
         detail = f" ({exc})" if exc else ""
-        advice = "the simulated chain's port was closed" if self.simulated else "check the U2D2 USB cable"
-        return PortLostError(
-            f"serial port {self.port_name} lost — {advice}, then reconnect{detail}.",
-            comm_result=sdk.COMM_TX_FAIL,
-        )
+        return PortLostError(f"{self.lost_description}, then reconnect{detail}.", comm_result=sdk.COMM_TX_FAIL)
 
     def _comm_error(self, servo_id: int | None, action: str, result: int, ids: Sequence[int] = ()) -> ServoError:
         who = self.label(servo_id) if servo_id is not None else f"servos {list(ids)}"
@@ -535,7 +539,12 @@ class DynamixelBus:
         self.models.pop(servo_id, None)
 
     def _shared_span(self, ids: Sequence[int], name: str) -> tuple[int, int]:
-        spans = {(r.address, r.size) for r in (self.register(i, name) for i in ids)}
+        """Address and size of ``name`` on every servo of ``ids``. A servo whose model is not known yet (just
+        reconnected) is not pinged for a register every model has in the same place, so a broadcast such as an
+        e-stop's never waits for pings."""
+        common = common_register(name)
+        regs = [common if common and i not in self.models else self.register(i, name) for i in ids]
+        spans = {(r.address, r.size) for r in regs}
         if len(spans) != 1:
             raise ServoError(f"{name} is at different addresses on servos {list(ids)}; write them one by one.")
         return spans.pop()

@@ -3,66 +3,117 @@
 A frame folder holds ``color.png`` (8-bit BGR, as ``cv2.imwrite`` writes it), ``depth.png`` (16-bit, depth in
 millimetres aligned to colour, 0 = no data), ``camera.json`` (width, height, colour intrinsics K in px,
 distortion k1 k2 p1 p2 k3, depth scale 0.001 m per unit) and optionally ``joints.json`` (five joint angles in
-rad and the gripper opening in mm). Each file is written under a temporary name and moved into place with
-``os.replace``; loading validates every file before returning, so a bad folder yields ``BadFileError`` and no
-frame. Files without ``"format"``/``"version"`` (the bare shape DESIGN.md shows) are accepted on load.
+rad and the gripper opening in mm). A folder is saved and read as one unit: written as a new folder that is
+swapped in whole, read from the one folder opened. Loading checks every file before returning — sizes before
+reading, each PNG whole before decoding (``png_check``), every value's type and range — so a bad folder yields
+``BadFileError`` and no frame. Files without ``"format"``/``"version"`` (the bare shape DESIGN.md shows) are
+accepted on load.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import os
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-from armlab.errors import BadFileError
-from armlab.files import write_bytes_atomic
+from armlab.camera_intrinsics import check_intrinsics
+from armlab.errors import ArmLabError, BadFileError
+from armlab.file_reading import MB, read_json, read_limited
+from armlab.files import write_bytes_atomic, write_folder_atomic
 from armlab.hardware.camera import Frame
+from armlab.json_output import json_text
+from armlab.json_values import joint_angles, number
+from armlab.kinematics.gripper import MAX_OPENING, MIN_OPENING
+from armlab.png_check import PngHeader, decode_png, max_file_bytes, png_header
 
 CAMERA_FORMAT = "armlab-frame"
 JOINTS_FORMAT = "armlab-joints"
 VERSION = 1
 DEPTH_SCALE_MM = 0.001
+DEPTH_SCALE_RANGE = (1e-6, 0.01)
+"""Depth scales (m per unit) camera.json may hold."""
 N_JOINTS = 5
-DISTORTION_LENGTHS = (4, 5, 8, 12, 14)
+FRAME_FILES = ("color.png", "depth.png", "camera.json", "joints.json")
+JSON_LIMIT_BYTES = MB
+"""Largest camera.json or joints.json read (they hold well under 1 kB)."""
+COLOR_TYPE_GREY, COLOR_TYPE_RGB = 0, 2
+"""PNG colour types of depth.png and color.png."""
+JOINT_MARGIN_RAD = 0.1
+"""How far past its URDF limits a joint angle in joints.json may read (encoder noise, a hand-guided arm)."""
+GRIPPER_MARGIN_MM = 5.0
+GRIPPER_RANGE_MM = (MIN_OPENING - GRIPPER_MARGIN_MM, MAX_OPENING + GRIPPER_MARGIN_MM)
+"""Gripper openings joints.json may hold: the fingers' travel and a margin (mm)."""
+READ_TRIES = 3
+"""Reads of a frame folder before giving up on one that saves keep replacing."""
 
 
 def save_frame(frame: Frame, folder: str | os.PathLike) -> Path:
-    """Write ``frame`` into ``folder`` (created if needed) and return the folder path.
+    """Write ``frame`` into ``folder`` as one unit and return the folder path.
 
-    Depth is converted to millimetres whatever ``frame.depth_scale`` is (rounded, clipped to 65535 mm).
-    A ``joints.json`` left from an earlier frame is removed when ``frame`` has no joints.
+    The files are written into a new hidden folder beside ``folder``, which then takes its place: a reader finds
+    the previous frame or this one, whole, and a save that fails half-way leaves the previous frame as it was. An
+    existing ``folder`` may hold only a frame's files (a labelled frame's ``truth.json`` is not thrown away):
+    ArmLabError otherwise, and nothing is written. Depth is converted to millimetres whatever
+    ``frame.depth_scale`` is (rounded, clipped to 65535 mm).
     """
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
     _check_frame_shapes(frame)
+    _check_replaceable(folder)
     files = {
         "color.png": _encode_png(np.ascontiguousarray(frame.color), folder / "color.png"),
         "depth.png": _encode_png(_depth_in_mm(frame), folder / "depth.png"),
-        "camera.json": _json_bytes(_camera_document(frame)),
+        "camera.json": json_text(_camera_document(frame)).encode(),
     }
     if frame.joints is not None:
-        files["joints.json"] = _json_bytes(_joints_document(frame))
-    for name, data in files.items():
-        write_bytes_atomic(folder / name, data)
-    if frame.joints is None:
-        (folder / "joints.json").unlink(missing_ok=True)
+        files["joints.json"] = json_text(_joints_document(frame)).encode()
+    with write_folder_atomic(folder) as staging:
+        for name, data in files.items():
+            write_bytes_atomic(staging / name, data)
     return folder
 
 
 def load_frame(folder: str | os.PathLike) -> Frame:
-    """Read the frame folder ``folder``; raise ``BadFileError`` naming the file if anything is missing or wrong."""
+    """Read the frame folder ``folder``; raise ``BadFileError`` naming the file if anything is missing or wrong.
+
+    Every file is read from the one folder that was opened; if a save swapped a new frame in meanwhile, the new
+    frame is read instead, so the frame returned never mixes two saves.
+    """
     folder = Path(folder)
-    if not folder.is_dir():
-        raise BadFileError(f"{folder} is not a frame folder (no such directory)")
-    camera = _parse_camera(folder / "camera.json")
+    for _ in range(READ_TRIES):
+        frame = _read_once(folder)
+        if frame is not None:
+            return frame
+    raise BadFileError(f"{folder} was saved over {READ_TRIES} times while being read; read it once saving stops")
+
+
+def _read_once(folder: Path) -> Frame | None:
+    """The frame in ``folder``, or None when a save swapped another folder in while it was being read."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError:
+        raise BadFileError(f"{folder} is not a frame folder (no such directory)") from None
+    try:
+        try:
+            frame = _read_frame(folder, fd)
+        except BadFileError:
+            if _still_at(folder, fd):
+                raise
+            return None
+        return frame if _still_at(folder, fd) else None
+    finally:
+        os.close(fd)
+
+
+def _read_frame(folder: Path, fd: int) -> Frame:
+    camera = _parse_camera(folder / "camera.json", fd)
     width, height = camera["width"], camera["height"]
-    color = _read_png(folder / "color.png", np.uint8, (height, width, 3), "an 8-bit 3-channel (BGR) image")
-    depth = _read_png(folder / "depth.png", np.uint16, (height, width), "a 16-bit single-channel image")
-    joints, gripper_mm = _parse_joints(folder / "joints.json")
+    color = _read_png(folder / "color.png", fd, PngHeader(width, height, 8, COLOR_TYPE_RGB), (height, width, 3),
+                      "an 8-bit 3-channel (BGR) image")
+    depth = _read_png(folder / "depth.png", fd, PngHeader(width, height, 16, COLOR_TYPE_GREY), (height, width),
+                      "a 16-bit single-channel image")
+    joints, gripper_mm = _parse_joints(folder / "joints.json", fd)
     for array in (color, depth):
         array.setflags(write=False)
     return Frame(
@@ -74,6 +125,24 @@ def load_frame(folder: str | os.PathLike) -> Frame:
         joints=joints,
         gripper_mm=gripper_mm,
     )
+
+
+def _still_at(folder: Path, fd: int) -> bool:
+    """True when ``folder`` is still the folder open as ``fd`` (no save swapped another in)."""
+    try:
+        now, opened = os.stat(folder), os.fstat(fd)
+    except OSError:
+        return False
+    return (now.st_dev, now.st_ino) == (opened.st_dev, opened.st_ino)
+
+
+def _check_replaceable(folder: Path) -> None:
+    if folder.exists() and not folder.is_dir():
+        raise ArmLabError(f"{folder} is a file; save the frame into a folder (nothing was written)")
+    others = sorted(p.name for p in folder.iterdir() if p.name not in FRAME_FILES) if folder.is_dir() else []
+    if others:
+        raise ArmLabError(f"{folder} holds {', '.join(others)} besides a frame's files; save the frame into a new "
+                          "folder (nothing was written)")
 
 
 def _check_frame_shapes(frame: Frame) -> None:
@@ -119,16 +188,12 @@ def _encode_png(image: np.ndarray, path: Path) -> bytes:
     return data.tobytes()
 
 
-def _json_bytes(document: dict) -> bytes:
-    return (json.dumps(document, indent=2) + "\n").encode()
-
-
-def _read_json(path: Path, expected_format: str) -> dict:
+def _read_json(path: Path, fd: int, expected_format: str) -> dict:
     try:
-        document = json.loads(path.read_text())
+        document = read_json(path, JSON_LIMIT_BYTES, path.name, dir_fd=fd)
     except FileNotFoundError:
         raise BadFileError(f"{path} is missing") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+    except (OSError, ValueError) as e:
         raise BadFileError(f"{path} is not valid JSON: {e}") from e
     if not isinstance(document, dict):
         raise BadFileError(f"{path} must hold a JSON object")
@@ -140,66 +205,60 @@ def _read_json(path: Path, expected_format: str) -> dict:
     return document
 
 
-def _parse_camera(path: Path) -> dict:
-    document = _read_json(path, CAMERA_FORMAT)
+def _parse_camera(path: Path, fd: int) -> dict:
+    document = _read_json(path, fd, CAMERA_FORMAT)
     for key in ("width", "height", "K", "distortion"):
         if key not in document:
             raise BadFileError(f"{path} lacks {key!r}")
     width, height = document["width"], document["height"]
-    if not all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in (width, height)):
-        raise BadFileError(f"{path}: width and height must be positive integers, got {width!r}, {height!r}")
-    K = _numbers(path, "K", document["K"])
-    if K.shape != (3, 3):
-        raise BadFileError(f"{path}: K must be a 3×3 matrix, got shape {K.shape}")
-    distortion = _numbers(path, "distortion", document["distortion"])
-    if distortion.ndim != 1 or distortion.size not in DISTORTION_LENGTHS:
-        raise BadFileError(f"{path}: distortion must be a list of 5 numbers (k1 k2 p1 p2 k3), got {distortion.shape}")
-    depth_scale = document.get("depth_scale", DEPTH_SCALE_MM)
-    if not _is_number(depth_scale) or depth_scale <= 0:
-        raise BadFileError(f"{path}: depth_scale must be a positive number (m per unit), got {depth_scale!r}")
-    return {"width": width, "height": height, "K": K, "distortion": distortion, "depth_scale": float(depth_scale)}
+    try:
+        K, distortion = check_intrinsics(document["K"], document["distortion"], width, height)
+    except ValueError as error:
+        raise BadFileError(f"{path}: {error}; write the camera's own intrinsics there (its factory K and "
+                           "distortion)") from None
+    try:
+        depth_scale = number(document.get("depth_scale", DEPTH_SCALE_MM), "depth_scale", *DEPTH_SCALE_RANGE)
+    except ValueError as error:
+        raise BadFileError(f"{path}: {error} (metres per depth unit; RealSense cameras use 0.0001 to 0.001)") \
+            from None
+    return {"width": width, "height": height, "K": K, "distortion": distortion, "depth_scale": depth_scale}
 
 
-def _parse_joints(path: Path) -> tuple[np.ndarray | None, float | None]:
-    if not path.exists():
+def _parse_joints(path: Path, fd: int) -> tuple[np.ndarray | None, float | None]:
+    if not _exists(path, fd):
         return None, None
-    document = _read_json(path, JOINTS_FORMAT)
-    if "joints" not in document:
-        raise BadFileError(f"{path} lacks 'joints'")
-    joints = _numbers(path, "joints", document["joints"])
-    if joints.shape != (N_JOINTS,):
-        raise BadFileError(f"{path}: joints must be {N_JOINTS} angles in rad, got shape {joints.shape}")
-    gripper = document.get("gripper_mm")
-    if gripper is not None and not _is_number(gripper):
-        raise BadFileError(f"{path}: gripper_mm must be a number (mm) or null, got {gripper!r}")
+    document = _read_json(path, fd, JOINTS_FORMAT)
+    try:
+        joints = np.array(joint_angles(document.get("joints"), "joints", JOINT_MARGIN_RAD))
+        gripper = document.get("gripper_mm")
+        if gripper is not None:
+            gripper = number(gripper, "gripper_mm", *GRIPPER_RANGE_MM)
+    except ValueError as error:
+        raise BadFileError(f"{path}: {error} — not what the arm can report; fix or delete joints.json") from None
     joints.setflags(write=False)
-    return joints, None if gripper is None else float(gripper)
+    return joints, gripper
 
 
-def _numbers(path: Path, key: str, value) -> np.ndarray:
+def _exists(path: Path, fd: int) -> bool:
     try:
-        array = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise BadFileError(f"{path}: {key} must hold only numbers, got {value!r}") from None
-    if not np.all(np.isfinite(array)):
-        raise BadFileError(f"{path}: {key} holds a non-finite number")
-    return array
+        os.stat(path.name, dir_fd=fd)
+    except FileNotFoundError:
+        return False
+    return True
 
 
-def _is_number(value) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _read_png(path: Path, dtype, shape: tuple[int, ...], what: str) -> np.ndarray:
+def _read_png(path: Path, fd: int, expected: PngHeader, shape: tuple[int, ...], what: str) -> np.ndarray:
     try:
-        data = path.read_bytes()
+        data = read_limited(path, max_file_bytes(expected), f"{expected.describe()} PNG", dir_fd=fd)
     except FileNotFoundError:
         raise BadFileError(f"{path} is missing") from None
     except OSError as e:
         raise BadFileError(f"cannot read {path}: {e}") from e
-    image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED) if data else None
-    if image is None:
-        raise BadFileError(f"{path} is not a readable PNG (truncated or corrupt); save the frame again")
-    if image.dtype != dtype or image.shape != shape:
-        raise BadFileError(f"{path} is {image.shape} {image.dtype}; expected {what} of shape {shape}")
-    return image
+    try:
+        header = png_header(data)
+        if header != expected:
+            raise BadFileError(f"{path} is a {header.describe()} PNG; expected {what} of shape {shape} (camera.json's "
+                               "width and height); save the frame again")
+        return decode_png(data, expected)
+    except ValueError as error:
+        raise BadFileError(f"{path} is not a readable PNG: it {error}; save the frame again") from None

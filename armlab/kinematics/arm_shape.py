@@ -1,7 +1,8 @@
 """The RX200's volume as a handful of boxes and cylinders attached to its link frames (world frame, mm, rad).
 
-Used to draw the arm in the simulated camera and to mask its silhouette in block detection. Sizes are a
-plausible envelope of the real arm (brackets, servos, gripper), not a CAD model.
+Used to draw the arm in the simulated camera, to mask its silhouette in block detection and to keep the arm
+out of its own column (``collision``). Sizes are a plausible envelope of the real arm (brackets, servos,
+gripper), not a CAD model.
 
 Link frames come from ``joint_frames(q)``: every link frame has x along the arm at home, y along the joint
 axes (to the arm's left) and z up; the tip frame has x along the gripper and y across the fingers.
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -52,15 +54,29 @@ FINGER_THICKNESS = 8.0
 FINGER_WIDTH = 20.0
 """Finger extent along the tip frame's z (mm)."""
 
-# (link index into joint_frames or -1 for the base, name, kind, centre in the link frame, half extents)
-_PARTS = (
-    (-1, "base", "box", (-10.0, 0.0, 32.0), (62.0, 60.0, 32.0)),
-    (0, "shoulder", "cylinder", (0.0, 0.0, 22.0), (45.0, 45.0, 22.0)),
-    (1, "shoulder_bracket", "box", (0.0, 0.0, 0.0), (26.0, 46.0, 28.0)),
-    (2, "forearm", "box", (FOREARM / 2 + 10.0, 0.0, 0.0), (FOREARM / 2 - 10.0, 16.0, 16.0)),
-    (3, "wrist", "box", (30.0, 0.0, 0.0), (32.0, 22.0, 20.0)),
-    (4, "gripper_body", "box", (30.0, 0.0, 0.0), (28.0, 40.0, 20.0)),
-)
+
+class Part(NamedTuple):
+    """A solid fixed to one link: ``link`` indexes ``joint_frames`` (-1: the base); centre (mm, link frame)."""
+
+    link: int
+    name: str
+    kind: str
+    centre: tuple[float, float, float]
+    half_extents: tuple[float, float, float]
+
+
+PARTS = {
+    part.name: part
+    for part in (
+        Part(-1, "base", "box", (-10.0, 0.0, 32.0), (62.0, 60.0, 32.0)),
+        Part(0, "shoulder", "cylinder", (0.0, 0.0, 22.0), (45.0, 45.0, 22.0)),
+        Part(1, "shoulder_bracket", "box", (0.0, 0.0, 0.0), (26.0, 46.0, 28.0)),
+        Part(2, "forearm", "box", (FOREARM / 2 + 10.0, 0.0, 0.0), (FOREARM / 2 - 10.0, 16.0, 16.0)),
+        Part(3, "wrist", "box", (30.0, 0.0, 0.0), (32.0, 22.0, 20.0)),
+        Part(4, "gripper_body", "box", (30.0, 0.0, 0.0), (28.0, 40.0, 20.0)),
+    )
+}
+"""The arm's solids other than the upper arm and the fingers, by name."""
 
 
 def _upper_arm(T_upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -77,7 +93,7 @@ def arm_solids(q, gripper_mm: float, geometry: ArmGeometry = RX200) -> list[Soli
     """
     frames = joint_frames(q, geometry)
     solids = []
-    for link, name, kind, centre, half in _PARTS:
+    for link, name, kind, centre, half in PARTS.values():
         T_link = geometry.T_world_base if link < 0 else frames[link]
         solids.append(Solid(name, kind, T_link @ transform(translation=centre), np.array(half)))
     pose, half = _upper_arm(frames[1])

@@ -27,6 +27,8 @@ UPPER_ARM_FORWARD = 50.0
 """Shoulder-to-elbow, forward at zero angles (mm)."""
 FOREARM = 200.0
 """Elbow to wrist_angle axis (mm)."""
+WRIST_TO_GRIPPER = 65.0
+"""wrist_angle axis to the origin of ``gripper_link`` (the wrist_rotate servo's output) (mm)."""
 WRIST_TO_TIP = 158.575
 """wrist_angle axis to ``ee_gripper_link`` (65 + 43 + 23 + 27.575 mm)."""
 UPPER_ARM = math.hypot(UPPER_ARM_RISE, UPPER_ARM_FORWARD)
@@ -65,7 +67,7 @@ _JOINT_ORIGINS_BASE = np.array(
         [0.0, 0.0, SHOULDER_HEIGHT],
         [UPPER_ARM_FORWARD, 0.0, SHOULDER_HEIGHT + UPPER_ARM_RISE],
         [UPPER_ARM_FORWARD + FOREARM, 0.0, SHOULDER_HEIGHT + UPPER_ARM_RISE],
-        [UPPER_ARM_FORWARD + FOREARM + 65.0, 0.0, SHOULDER_HEIGHT + UPPER_ARM_RISE],
+        [UPPER_ARM_FORWARD + FOREARM + WRIST_TO_GRIPPER, 0.0, SHOULDER_HEIGHT + UPPER_ARM_RISE],
     ]
 )
 

@@ -4,8 +4,8 @@ A 5-DOF arm can place its tip at a position with a chosen approach **pitch** (gr
 π/2 = straight down) and wrist **roll**, both measured as ``pose.approach_angles`` defines them. The waist
 either faces the target or turns half a turn away and reaches back over the base; for each, the shoulder and
 elbow form a planar two-link chain (elbow up or down) to the wrist centre. That gives up to four solutions;
-those inside the joint limits (and, by default, with the tip and joints above the board) are returned, nearest
-to the current configuration first.
+those inside the joint limits, clear of the arm's own base and shoulder (``collision``) and, by default, with the
+tip and joints above the board are returned, nearest to the current configuration first.
 """
 
 from __future__ import annotations
@@ -15,6 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armlab.errors import UnreachableError
+from armlab.kinematics.arm_plane import arm_plane
+from armlab.kinematics.collision import self_collision
+from armlab.kinematics.fk import fk_pox
 from armlab.kinematics.geometry import (
     FOREARM,
     JOINT_LOWER,
@@ -23,8 +27,6 @@ from armlab.kinematics.geometry import (
     RX200,
     UPPER_ARM,
     UPPER_ARM_ANGLE,
-    UPPER_ARM_FORWARD,
-    UPPER_ARM_RISE,
     WRIST_TO_TIP,
     ArmGeometry,
 )
@@ -34,6 +36,8 @@ _ON_AXIS_MM = 1e-6
 _LOWER = tuple(float(a) for a in JOINT_LOWER)
 _UPPER = tuple(float(a) for a in JOINT_UPPER)
 _REACH_SLACK = 1e-12
+SOLUTION_TOLERANCE_MM = 1.0
+"""Farthest (mm) FK may put a solution's tip from its target for the solution to be given as an answer."""
 
 
 @dataclass(frozen=True)
@@ -55,8 +59,6 @@ class IKResult:
     def best(self) -> np.ndarray:
         """The solution nearest to the current configuration; raises if there is none."""
         if not self.solutions:
-            from armlab.errors import UnreachableError
-
             raise UnreachableError(self.reason)
         return self.solutions[0]
 
@@ -81,11 +83,10 @@ def _planar_two_link(x: float, z: float) -> tuple[list[tuple[float, float]], flo
     return pairs, cos_t2
 
 
-def _links_above(q2: float, q3: float, floor_z: float, shoulder_z: float) -> bool:
-    """True when elbow and wrist (world z) stay above ``floor_z`` for this planar solution."""
-    elbow_z = shoulder_z + UPPER_ARM_FORWARD * -math.sin(q2) + UPPER_ARM_RISE * math.cos(q2)
-    wrist_z = elbow_z - FOREARM * math.sin(q2 + q3)
-    return elbow_z >= floor_z and wrist_z >= floor_z
+def _links_above(q, floor_z: float, geometry: ArmGeometry) -> bool:
+    """True when the elbow and wrist axes (world z) stay above ``floor_z`` (mm) at joint angles ``q`` (rad)."""
+    plane = arm_plane(q, geometry)
+    return plane.elbow[1] >= floor_z and plane.wrist[1] >= floor_z
 
 
 def solve_ik(
@@ -100,7 +101,8 @@ def solve_ik(
 
     ``current`` (rad, default home) orders the solutions and fixes the waist for a target on the waist axis.
     ``floor_z`` (mm) rejects targets and solutions whose tip, elbow or wrist would go below it; None
-    disables that check. Never raises: an unreachable target gives an empty result with the reason.
+    disables that check. Solutions that would run the arm into its own base or shoulder are always dropped.
+    Never raises: an unreachable target gives an empty result with the reason.
     """
     current = (0.0,) * 5 if current is None else tuple(float(a) for a in current)
     x = float(position[0]) - geometry.base_offset[0]
@@ -124,6 +126,7 @@ def solve_ik(
     worst_cos = 0.0
     limit_hits = set()
     below_floor = False
+    collisions = set()
     for flip in (False, True):
         waist = heading + (math.pi / 2 if flip else -math.pi / 2)
         radial = -radius if flip else radius
@@ -141,16 +144,20 @@ def solve_ik(
             if outside:
                 limit_hits.update(outside)
                 continue
-            if floor_z is not None and not _links_above(q[1], q[2], floor_z, shoulder_z):
+            if floor_z is not None and not _links_above(q, floor_z, geometry):
                 below_floor = True
+                continue
+            collision = self_collision(q, geometry)
+            if collision:
+                collisions.add(collision)
                 continue
             candidates.append(q)
 
     if candidates:
         candidates.sort(key=lambda q: sum((a - b) ** 2 for a, b in zip(q, current, strict=True)))
         return IKResult(tuple(np.array(q) for q in candidates), note=note)
-    if limit_hits or below_floor:
-        problems = []
+    if limit_hits or below_floor or collisions:
+        problems = sorted(collisions)
         if limit_hits:
             problems.append("outside the joint limits of " + ", ".join(sorted(limit_hits)))
         if below_floor:
@@ -163,3 +170,16 @@ def solve_ik(
         f"at ({position[0]:.1f}, {position[1]:.1f}, {position[2]:.1f}) mm with pitch {math.degrees(pitch):.1f}°",
         note=note,
     )
+
+
+def check_solution(q, position, geometry: ArmGeometry = RX200) -> None:
+    """Raise UnreachableError unless FK puts the tip of ``q`` (rad) within ``SOLUTION_TOLERANCE_MM`` of
+    ``position`` (world, mm): the last check before a solution is given as an answer."""
+    miss = float(np.linalg.norm(fk_pox(q, geometry)[:3, 3] - np.asarray(position, dtype=float)))
+    if not miss <= SOLUTION_TOLERANCE_MM:
+        joints = ", ".join(f"{math.degrees(a):.1f}" for a in q)
+        raise UnreachableError(
+            f"the solution ({joints})° puts the tip {miss:.1f} mm from the target ({position[0]:.1f}, "
+            f"{position[1]:.1f}, {position[2]:.1f}) mm, more than {SOLUTION_TOLERANCE_MM:g} mm; no answer is given: "
+            "check the target and angles"
+        )

@@ -26,7 +26,7 @@ def _current(station) -> np.ndarray:
 
 def initialize(station) -> Routine:
     """Torque on (ending an e-stop), open the gripper, go home."""
-    command = station.control.submit("torque on", station.arm.torque_on)
+    command = station.control.torque(True)
     yield Until(lambda: command.done, 5.0, "turning the torque on")
     if command.error:
         return f"Initialise failed: {command.error}"

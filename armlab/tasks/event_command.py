@@ -1,6 +1,7 @@
-"""``armlab event NAME --level L --seed S [--headless] [--ideal-camera]``: run a competition event on the
-simulated workcell and print JSON with the score, the maximum, the time in simulated seconds and any failure.
-The camera shows a real station's look drawn by the seed; ``--ideal-camera`` renders it cleanly instead.
+"""``armlab event NAME --level L --seed S [--headless] [--ideal-camera] [--speed FACTOR]``: run a competition
+event on the simulated workcell and print JSON with the score, the maximum, the time in simulated seconds and any
+failure. The camera shows a real station's look drawn by the seed; ``--ideal-camera`` renders it cleanly instead.
+In the window, ``--speed`` simulated seconds pass per real second (default 1: real time).
 
 Headless, the workcell's simulated time runs as fast as the computer goes and the run depends only on the event,
 level and seed: the same command gives the same result on any computer, however busy.
@@ -9,21 +10,33 @@ level and seed: the same command gives the same result on any computer, however 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tempfile
 
+from armlab.argument_parser import positive_number
+from armlab.errors import ArmLabError
 from armlab.hardware.sim.scenes import make_scene
+from armlab.json_output import print_json
 from armlab.station import build_simulated_station
 from armlab.tasks.events import EVENTS, score
 from armlab.tasks.session import start_up
 
 
+def check_event(name: str, level: int) -> None:
+    """Raise ArmLabError unless ``name`` is an event and ``level`` one of its levels."""
+    if name not in EVENTS:
+        raise ArmLabError(f"unknown event {name!r}; choose one of {', '.join(EVENTS)}")
+    levels = EVENTS[name].levels
+    if level not in levels:
+        raise ArmLabError(f"event {name} has level{'s' if len(levels) > 1 else ''} "
+                          f"{', '.join(map(str, levels))}, not {level}; choose --level from them")
+
+
 def run_event(name: str, level: int, seed: int, data_dir=None, ideal_camera: bool = False) -> dict:
     """Run one event headless on a fresh simulated workcell (its camera a real station's look drawn by ``seed``,
-    or clean with ``ideal_camera``); returns the result document."""
-    if name not in EVENTS:
-        raise KeyError(f"unknown event {name!r}; choose one of {', '.join(EVENTS)}")
+    or clean with ``ideal_camera``); returns the result document. Raises ArmLabError for an unknown event or
+    level (``check_event``)."""
+    check_event(name, level)
     event = EVENTS[name]
     with tempfile.TemporaryDirectory() as scratch:
         station = build_simulated_station(data_dir or scratch, scene=make_scene(name, level, seed), seed=seed,
@@ -58,18 +71,18 @@ def _open_window(args) -> int | None:
     print(f"armlab: the window opens on the {args.name} level {args.level} layout; press its event button",
           file=sys.stderr)
     window_args = argparse.Namespace(sim=True, port=None, camera=None, scene=f"{args.name}:{args.level}",
-                                     seed=args.seed, data_dir=None, ideal_camera=args.ideal_camera)
+                                     seed=args.seed, data_dir=None, ideal_camera=args.ideal_camera, pace=args.speed)
     return startup.run(window_args)
 
 
 def _handle(args) -> int:
+    check_event(args.name, args.level)
     if not args.headless:
         status = _open_window(args)
         if status is not None:
             return status
     document = run_event(args.name, args.level, args.seed, ideal_camera=args.ideal_camera)
-    json.dump(document, sys.stdout, indent=2)
-    print()
+    print_json(document)
     return 0 if not document["failure"] else 1
 
 
@@ -80,6 +93,9 @@ def add_event_parser(subparsers) -> None:
     parser.add_argument("--level", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--headless", action="store_true", help="no window: print the result only")
+    parser.add_argument("--speed", type=positive_number, default=1.0, metavar="FACTOR",
+                        help="simulated seconds per real second in the window (default 1; headless runs as fast "
+                             "as it goes)")
     parser.add_argument("--ideal-camera", action="store_true",
                         help="clean simulated camera instead of a real station's look (for debugging)")
     parser.set_defaults(handler=_handle)

@@ -2,27 +2,29 @@
 save and load them, and replay them N times (joint angles rad, speeds rad/s).
 
 Files are JSON ``{"format": "armlab-waypoints", "version": 1, "waypoints": [{"joints": [5 rad],
-"gripper": "open" | "closed"}, …]}``, written atomically; a file that fails to parse or validate raises
-BadFileError and nothing is loaded from it.
+"gripper": "open" | "closed"}, …]}``, written atomically. A file is read only up to ``MAX_FILE_BYTES``; each
+waypoint must have exactly those two keys, its joints five numbers within the joint limits. A file that fails
+to parse or validate raises BadFileError and nothing is loaded from it.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from armlab.errors import BadFileError, HardwareError
+from armlab.file_reading import MB, read_json
 from armlab.files import write_json_atomic
-from armlab.kinematics.geometry import JOINT_LOWER, JOINT_UPPER
+from armlab.json_values import array, choice, joint_angles, mapping
 from armlab.motion import current_joints, move_to, set_gripper, torque
 from armlab.routines import Routine
 
 FORMAT, VERSION = "armlab-waypoints", 1
 GRIPPER_STATES = ("open", "closed")
+WAYPOINT_KEYS = ("joints", "gripper")
+MAX_FILE_BYTES = MB
+"""Largest waypoint file read: some 8000 waypoints of about 120 bytes, loaded in a fraction of a second."""
 DEFAULT_MAX_SPEED = 1.0
 """Replay speed of the joint moving most between waypoints (rad/s)."""
 
@@ -74,30 +76,32 @@ class Teacher:
 
 
 def load_waypoints(path) -> list[Waypoint]:
-    """Waypoints from a file; raises BadFileError naming the file and the problem."""
+    """Waypoints from a file of at most ``MAX_FILE_BYTES``; raises BadFileError naming the file and the problem."""
     path = Path(path)
     try:
-        document = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        document = read_json(path, MAX_FILE_BYTES, "waypoint file")
+    except (OSError, ValueError) as error:
         raise BadFileError(f"{path}: cannot read the waypoints ({error})") from error
     if not isinstance(document, dict) or document.get("format") != FORMAT:
         raise BadFileError(f"{path}: not a waypoint file (expected \"format\": \"{FORMAT}\")")
     if document.get("version") != VERSION:
         raise BadFileError(f"{path}: waypoint file version {document.get('version')!r}, this station reads {VERSION}")
-    entries = document.get("waypoints")
-    if not isinstance(entries, list):
-        raise BadFileError(f"{path}: \"waypoints\" must be a list")
-    waypoints = []
-    for i, entry in enumerate(entries):
-        try:
-            waypoint = Waypoint(tuple(entry["joints"]), entry["gripper"])
-        except (TypeError, KeyError, ValueError) as error:
-            raise BadFileError(f"{path}: waypoint {i + 1} is invalid ({error})") from error
-        q = np.array(waypoint.joints)
-        if np.any(q < JOINT_LOWER) or np.any(q > JOINT_UPPER):
-            raise BadFileError(f"{path}: waypoint {i + 1} lies outside the joint limits")
-        waypoints.append(waypoint)
-    return waypoints
+    try:
+        return [_waypoint(entry, i + 1) for i, entry in enumerate(array(document.get("waypoints"), "waypoints"))]
+    except ValueError as error:
+        raise BadFileError(f"{path}: {error}; nothing was loaded from it") from None
+
+
+def _waypoint(entry, number: int) -> Waypoint:
+    """Waypoint ``number`` (from 1) of a file: exactly the keys "joints" (five angles in rad within the joint
+    limits) and "gripper" ("open" or "closed")."""
+    what = f"waypoint {number}"
+    keys = set(mapping(entry, what))
+    if keys != set(WAYPOINT_KEYS):
+        wrong = ", ".join(sorted(keys ^ set(WAYPOINT_KEYS)))
+        raise ValueError(f"{what} must have exactly the keys {', '.join(WAYPOINT_KEYS)} (not so: {wrong})")
+    return Waypoint(joint_angles(entry["joints"], f"{what} joints"),
+                    choice(entry["gripper"], GRIPPER_STATES, f"{what} gripper"))
 
 
 def drag_joint(workcell, joint: int, angle: float) -> None:

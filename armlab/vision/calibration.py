@@ -19,13 +19,22 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from armlab import json_values
 from armlab.board import DEFAULT_BOARD, BoardLayout
+from armlab.camera_intrinsics import MAX_IMAGE_SIDE, check_intrinsics
 from armlab.errors import BadFileError, CalibrationError
+from armlab.file_reading import MB, read_limited
 from armlab.files import write_json_atomic
+from armlab.json_output import finite_or_none
 from armlab.kinematics.transforms import invert
 from armlab.vision.apriltags import TagDetector
 from armlab.vision.camera_model import distort_normalised, project_points, sample_depth, undistort_pixels
-from armlab.vision.depth_correction import DepthCorrection, board_plane_depth, fit_depth_correction
+from armlab.vision.depth_correction import (
+    DepthCorrection,
+    board_plane_depth,
+    check_depth_correction,
+    fit_depth_correction,
+)
 from armlab.vision.extrinsics import refine_with_points, solve_pnp, solve_rigid
 from armlab.vision.grid import GridCorners, find_grid_corners, visible_grid_points
 from armlab.vision.homography import BirdsEyeView, birdseye_view
@@ -35,6 +44,8 @@ CALIBRATION_VERSION = 2
 CALIBRATION_VERSIONS = (1, 2)
 """Versions read: 1 corrected depth by a scale and an offset only."""
 METHODS = ("pnp", "rigid")
+RECORD_METHODS = ("pnp", "pnp+grid", "rigid")
+"""Methods a record names: PnP refined with the grid corners is ``pnp+grid``."""
 MIN_GRID_CORNERS = 20
 MAX_TAG_REPROJECTION_PX = 3.0
 """Largest RMS reprojection error of the tag points PnP accepts: beyond it the tags do not fit the layout."""
@@ -42,6 +53,12 @@ MAX_RIGID_ERROR_MM = 15.0
 """Largest RMS world-point error of the rigid fit accepted."""
 GRID_BOARD_TOLERANCE_MM = 15.0
 """How far from the board (corrected depth, mm) a grid corner's depth may read and still show the bare board."""
+ROTATION_TOLERANCE = 1e-6
+"""How far a record's extrinsic rotation may be from orthonormal (R·Rᵀ − I, elementwise)."""
+MAX_RECORD_BYTES = MB
+"""Largest calibration file read (a record is about 3 kB)."""
+MAX_HOMOGRAPHY_CONDITION = 1e10
+"""Largest condition number of a bird's-eye homography (a calibrated camera's: about 10³); beyond it is singular."""
 
 
 @dataclass(frozen=True)
@@ -61,6 +78,7 @@ class Calibration:
     reprojection_error_px: float = 0.0
     world_error_mm: float = 0.0
     grid_rms_px: float = float("nan")
+    """NaN when no grid corner was held out to measure it (``null`` in the record)."""
     grid_corners: int = 0
     created: str = ""
     board: str = DEFAULT_BOARD.name
@@ -153,6 +171,12 @@ def calibrate(frame, board: BoardLayout = DEFAULT_BOARD, method: str = "pnp", de
     """
     if method not in METHODS:
         raise CalibrationError(f"unknown calibration method {method!r}; use one of {METHODS}")
+    try:
+        check_intrinsics(frame.K, frame.distortion, frame.width, frame.height)
+    except ValueError as error:
+        raise CalibrationError(f"the camera's intrinsics cannot be used: {error}; give the camera's factory "
+                               "intrinsics (camera.json) and calibrate again; the previous calibration stays in "
+                               "force") from None
     depth_mm = frame.depth_mm()
     if not np.any(depth_mm > 0):
         raise CalibrationError(
@@ -214,7 +238,7 @@ def calibration_to_dict(cal: Calibration) -> dict:
         "tags_rejected": list(cal.tags_rejected),
         "reprojection_error_px": cal.reprojection_error_px,
         "world_error_mm": cal.world_error_mm,
-        "grid_rms_px": cal.grid_rms_px,
+        "grid_rms_px": finite_or_none(cal.grid_rms_px),
         "grid_corners": cal.grid_corners,
         "width": cal.width,
         "height": cal.height,
@@ -247,49 +271,117 @@ def depth_correction_to_dict(correction: DepthCorrection) -> dict:
     }
 
 
+_REQUIRED = object()
+
+
+def _value(doc: dict, key: str, default=_REQUIRED, what: str | None = None):
+    """``doc[key]``, or ``default`` when absent; ValueError naming it (``what``, else ``key``) if it is required."""
+    if key in doc:
+        return doc[key]
+    if default is _REQUIRED:
+        raise ValueError(f"{what or key} is missing")
+    return default
+
+
+def _matrix(value, what: str, rows: int, columns: int) -> np.ndarray:
+    """A rows×columns matrix of finite numbers from nested JSON lists."""
+    return np.array([json_values.numbers(row, f"{what}[{i}]", columns)
+                     for i, row in enumerate(json_values.array(value, what, rows))])
+
+
+def _tag_ids(value, what: str) -> tuple[int, ...]:
+    return tuple(json_values.integer(tag, what) for tag in json_values.array(value, what))
+
+
 def depth_correction_from_dict(doc: dict) -> DepthCorrection:
-    """Inverse of ``depth_correction_to_dict`` (a version-1 record has a scale and offset only)."""
-    tilt = tuple(float(v) for v in doc.get("tilt", (0.0, 0.0)))
-    curvature = tuple(float(v) for v in doc.get("curvature", (0.0, 0.0, 0.0)))
-    correction = DepthCorrection(float(doc["scale"]), float(doc["offset_mm"]), tilt, curvature,
-                                 float(doc.get("residual_mm", 0.0)), int(doc.get("samples", 0)))
-    numbers = (correction.scale, correction.offset_mm, *tilt, *curvature)
-    if len(tilt) != 2 or len(curvature) != 3 or not all(np.isfinite(numbers)) or correction.scale <= 0:
-        raise ValueError("the depth correction needs finite numbers, 2 tilts, 3 curvatures and a positive scale")
+    """Inverse of ``depth_correction_to_dict`` (a version-1 record has a scale and offset only), checked by
+    ``check_depth_correction``; raises ValueError naming the field that is wrong."""
+    json_values.mapping(doc, "the depth correction")
+
+    def number(key, default=_REQUIRED):
+        what = f"the depth correction's {key}"
+        return json_values.number(_value(doc, key, default, what), what)
+
+    def numbers(key, length):
+        return tuple(json_values.numbers(_value(doc, key, [0.0] * length), f"the depth correction's {key}", length))
+
+    samples = json_values.integer(_value(doc, "samples", 0), "the depth correction's samples")
+    correction = DepthCorrection(number("scale"), number("offset_mm"), numbers("tilt", 2), numbers("curvature", 3),
+                                 number("residual_mm", 0.0), samples)
+    check_depth_correction(correction)
     return correction
 
 
-def calibration_from_dict(doc: dict) -> Calibration:
-    """Inverse of ``calibration_to_dict``; raises ValueError/KeyError/TypeError on a malformed document."""
-    if not isinstance(doc, dict):
-        raise ValueError("a calibration record is a JSON object")
-    if doc.get("format") != CALIBRATION_FORMAT or doc.get("version") not in CALIBRATION_VERSIONS:
-        raise ValueError(f'expected "format": "{CALIBRATION_FORMAT}", "version": {CALIBRATION_VERSION}')
-    K = np.array(doc["K"], dtype=float)
-    E = np.array(doc["extrinsic"], dtype=float)
-    dist = np.array(doc["distortion"], dtype=float)
-    if K.shape != (3, 3) or E.shape != (4, 4) or dist.shape != (5,) or not np.all(np.isfinite(E)):
-        raise ValueError("K must be 3×3, extrinsic 4×4 and distortion 5 numbers")
-    if not np.allclose(E[:3, :3] @ E[:3, :3].T, np.eye(3), atol=1e-6):
+def extrinsic_from_dict(value) -> np.ndarray:
+    """The record's ``extrinsic`` T_camera_world (4×4, mm): a rotation (orthonormal, det +1) and a translation."""
+    E = _matrix(value, "extrinsic", 4, 4)
+    R = E[:3, :3]
+    if not np.array_equal(E[3], [0.0, 0.0, 0.0, 1.0]):
+        raise ValueError(f"the extrinsic's last row must be [0, 0, 0, 1], not {E[3].tolist()}")
+    if not np.allclose(R @ R.T, np.eye(3), atol=ROTATION_TOLERANCE) or np.linalg.det(R) < 0:
         raise ValueError("the extrinsic's rotation part is not a rotation")
-    view = None
-    if doc.get("homography") is not None:
-        be = doc["birdseye"]
-        view = BirdsEyeView(np.array(doc["homography"], dtype=float), tuple(int(v) for v in be["size"]),
-                            float(be["px_per_mm"]), tuple(float(v) for v in be["centre_mm"]))
+    return E
+
+
+def birdseye_from_dict(doc: dict) -> BirdsEyeView | None:
+    """The record's bird's-eye view (``homography`` and ``birdseye``), or None when it has none: the homography
+    finite and non-singular, the view's size whole pixels, its scale positive and its centre finite (mm)."""
+    if doc.get("homography") is None:
+        return None
+    H = _matrix(doc["homography"], "homography", 3, 3)
+    condition = np.linalg.cond(H)
+    if not condition <= MAX_HOMOGRAPHY_CONDITION:
+        raise ValueError(f"the homography is singular: its condition number is {condition:.3g}")
+    view = json_values.mapping(_value(doc, "birdseye"), "birdseye")
+    size = json_values.array(_value(view, "size", what="birdseye.size"), "birdseye.size", 2)
+    width, height = (json_values.integer(side, "birdseye.size", 1, MAX_IMAGE_SIDE) for side in size)
+    px_per_mm = json_values.number(_value(view, "px_per_mm", what="birdseye.px_per_mm"), "birdseye.px_per_mm")
+    if px_per_mm <= 0:
+        raise ValueError(f"birdseye.px_per_mm must be positive, not {px_per_mm:g}")
+    centre = json_values.numbers(_value(view, "centre_mm", what="birdseye.centre_mm"), "birdseye.centre_mm", 2)
+    return BirdsEyeView(H, (width, height), px_per_mm, tuple(centre))
+
+
+def calibration_from_dict(doc: dict) -> Calibration:
+    """Inverse of ``calibration_to_dict``, every field checked for type, range and finiteness (the intrinsics by
+    ``check_intrinsics``) before any is used; raises ValueError naming what is wrong in a malformed document."""
+    json_values.mapping(doc, "a calibration record")
+    version = doc.get("version")
+    if doc.get("format") != CALIBRATION_FORMAT or isinstance(version, bool) or version not in CALIBRATION_VERSIONS:
+        raise ValueError(f'expected "format": "{CALIBRATION_FORMAT}", "version": {CALIBRATION_VERSION}')
+    width = json_values.integer(_value(doc, "width"), "width", 1, MAX_IMAGE_SIDE)
+    height = json_values.integer(_value(doc, "height"), "height", 1, MAX_IMAGE_SIDE)
+    K, distortion = check_intrinsics(_matrix(_value(doc, "K"), "K", 3, 3),
+                                     json_values.numbers(_value(doc, "distortion"), "distortion"), width, height)
+    grid_rms_px = _value(doc, "grid_rms_px", None)
     return Calibration(
-        K=K, distortion=dist, width=int(doc["width"]), height=int(doc["height"]), T_camera_world=E,
-        depth=depth_correction_from_dict(doc["depth_correction"]),
-        birdseye=view, method=str(doc["method"]), tags_used=tuple(int(t) for t in doc["tags_used"]),
-        tags_rejected=tuple(int(t) for t in doc.get("tags_rejected", ())),
-        reprojection_error_px=float(doc["reprojection_error_px"]), world_error_mm=float(doc["world_error_mm"]),
-        grid_rms_px=float(doc.get("grid_rms_px", "nan")), grid_corners=int(doc.get("grid_corners", 0)),
-        created=str(doc.get("created", "")), board=str(doc.get("board", DEFAULT_BOARD.name)),
+        K=K, distortion=distortion, width=width, height=height,
+        T_camera_world=extrinsic_from_dict(_value(doc, "extrinsic")),
+        depth=depth_correction_from_dict(_value(doc, "depth_correction")),
+        birdseye=birdseye_from_dict(doc),
+        method=json_values.choice(_value(doc, "method"), RECORD_METHODS, "method"),
+        tags_used=_tag_ids(_value(doc, "tags_used"), "tags_used"),
+        tags_rejected=_tag_ids(_value(doc, "tags_rejected", []), "tags_rejected"),
+        reprojection_error_px=json_values.number(_value(doc, "reprojection_error_px"), "reprojection_error_px", 0),
+        world_error_mm=json_values.number(_value(doc, "world_error_mm"), "world_error_mm", 0),
+        grid_rms_px=float("nan") if grid_rms_px is None else json_values.number(grid_rms_px, "grid_rms_px", 0),
+        grid_corners=json_values.integer(_value(doc, "grid_corners", 0), "grid_corners", 0),
+        created=json_values.text(_value(doc, "created", ""), "created"),
+        board=json_values.text(_value(doc, "board", DEFAULT_BOARD.name), "board"),
     )
 
 
+def _parse_json(data: bytes):
+    """The JSON document in ``data``; NaN and infinities are let through for the record's checks to name."""
+    try:
+        return json.loads(data)
+    except RecursionError:
+        raise ValueError("its JSON is nested too deeply") from None
+
+
 def save_calibration(path: str | Path, cal: Calibration) -> None:
-    """Save a calibration record atomically as JSON."""
+    """Save a calibration record atomically as strict JSON (ArmLabError, nothing written, if a number is not
+    finite)."""
     write_json_atomic(Path(path), calibration_to_dict(cal))
 
 
@@ -297,9 +389,9 @@ def load_calibration(path: str | Path) -> Calibration:
     """Load a calibration record; a missing, unreadable or invalid file raises BadFileError naming it."""
     path = Path(path)
     try:
-        return calibration_from_dict(json.loads(path.read_text()))
+        return calibration_from_dict(_parse_json(read_limited(path, MAX_RECORD_BYTES, "calibration file")))
     except FileNotFoundError as error:
         raise BadFileError(f"calibration file {path} does not exist; calibrate first") from error
-    except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError) as error:
+    except (OSError, ValueError) as error:
         raise BadFileError(f"calibration file {path} is not a valid calibration ({error}); it was left untouched "
                            "— calibrate again to replace it") from error

@@ -16,7 +16,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from armlab.files import write_bytes_atomic, write_json_atomic
+from armlab.files import write_bytes_atomic
+from armlab.json_output import finite_or_none, json_text
 from armlab.vision.calibration import Calibration, calibration_to_dict, depth_correction_to_dict, locate_grid
 from armlab.vision.camera_model import sample_depth
 from armlab.vision.grid import GridCorners
@@ -43,7 +44,7 @@ class BoardFlatness:
 
 
 def board_flatness(frame, cal: Calibration, board) -> BoardFlatness:
-    """The corrected height of the visible bare board in ``frame`` under ``cal``."""
+    """The corrected height of the visible bare board in ``frame`` under ``cal`` (NaN when none is seen)."""
     maps = world_maps(cal)
     depth = frame.depth_mm()
     x, y, z = (maps.A[i] * depth + maps.B[i] for i in range(3))
@@ -51,6 +52,8 @@ def board_flatness(frame, cal: Calibration, board) -> BoardFlatness:
     bare = (depth > 0) & (np.abs(z) < BARE_BOARD_MM) & (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
     for fixture in board.fixtures:
         bare &= ~fixture.covers(x, y, z)
+    if not bare.any():
+        return BoardFlatness(float("nan"), float("nan"), 0)
     columns = int(np.ceil((x1 - x0) / CELL_MM))
     cell = (np.floor((y[bare] - y0) / CELL_MM) * columns + np.floor((x[bare] - x0) / CELL_MM)).astype(np.int64)
     heights = z[bare]
@@ -77,7 +80,15 @@ class GridErrors:
 
     @property
     def rms_mm(self) -> float:
-        return float(np.sqrt(np.nanmean(self.world_error_mm**2))) if len(self.world_error_mm) else float("nan")
+        """NaN when no corner has a world-point error (none seen, or none with depth)."""
+        measured = self.world_error_mm[np.isfinite(self.world_error_mm)]
+        return float(np.sqrt(np.mean(measured**2))) if len(measured) else float("nan")
+
+    @property
+    def max_mm(self) -> float | None:
+        """The largest world-point error (mm), None when there is none."""
+        measured = self.world_error_mm[np.isfinite(self.world_error_mm)]
+        return float(measured.max()) if len(measured) else None
 
 
 def grid_errors(frame, cal: Calibration, board) -> GridErrors:
@@ -147,8 +158,8 @@ def error_heat_map(cal: Calibration, errors: GridErrors, board) -> np.ndarray:
 
 
 def _flatness_record(flat: BoardFlatness) -> dict:
-    return {"p95_abs_z_mm_25mm_squares": flat.cell_p95_mm, "p95_abs_z_mm_pixels": flat.pixel_p95_mm,
-            "squares": flat.cells}
+    return {"p95_abs_z_mm_25mm_squares": finite_or_none(flat.cell_p95_mm),
+            "p95_abs_z_mm_pixels": finite_or_none(flat.pixel_p95_mm), "squares": flat.cells}
 
 
 def write_report(folder, frame, cal: Calibration, board, alternatives: dict[str, Calibration]) -> dict:
@@ -164,19 +175,20 @@ def write_report(folder, frame, cal: Calibration, board, alternatives: dict[str,
         "calibration": calibration_to_dict(cal),
         "equations": equations(cal),
         "board_flatness": _flatness_record(board_flatness(frame, cal, board)),
-        "grid_validation": {"corners": int(len(errors.world_error_mm)), "rms_px": errors.rms_px,
-                            "rms_mm": errors.rms_mm, "max_mm": float(np.nanmax(errors.world_error_mm))
-                            if len(errors.world_error_mm) else None},
+        "grid_validation": {"corners": int(len(errors.world_error_mm)), "rms_px": finite_or_none(errors.rms_px),
+                            "rms_mm": finite_or_none(errors.rms_mm), "max_mm": errors.max_mm},
         "methods": {
             name: {"extrinsic": other.T_camera_world.tolist(), "reprojection_error_px": other.reprojection_error_px,
-                   "world_error_mm": other.world_error_mm, "grid_rms_mm": grid_errors(frame, other, board).rms_mm}
+                   "world_error_mm": other.world_error_mm,
+                   "grid_rms_mm": finite_or_none(grid_errors(frame, other, board).rms_mm)}
             for name, other in alternatives.items()
         },
         "images": {"grid": "grid.png", "error_map": "error_map.png"},
     }
+    text = json_text(document)
     images = {"grid.png": grid_overlay(frame, errors), "error_map.png": error_heat_map(cal, errors, board)}
     for name, image in images.items():
         _, png = cv2.imencode(".png", image)
         write_bytes_atomic(folder / name, png.tobytes())
-    write_json_atomic(folder / "report.json", document)
+    write_bytes_atomic(folder / "report.json", text.encode())
     return document

@@ -17,7 +17,6 @@ the six (a cyan, pink, black or grey piece, the board).
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, replace
 from functools import cached_property, lru_cache
 from pathlib import Path
@@ -26,7 +25,9 @@ import cv2
 import numpy as np
 
 from armlab.errors import BadFileError
+from armlab.file_reading import MB, read_json
 from armlab.files import write_json_atomic
+from armlab.json_values import array, choice, integer, mapping
 
 COLORS_FORMAT = "armlab-colors"
 COLORS_VERSION = 2
@@ -39,6 +40,8 @@ OTHER = "other"
 """The colour of a region no class holds: not a block's."""
 UNKNOWN = "unknown"
 """The colour of a block that cannot be seen (under others, its sides out of view)."""
+MAX_FILE_BYTES = MB
+"""Largest colour table read (the shipped one holds 6 kB)."""
 OTHER_BGR = (200, 200, 200)
 """How ``OTHER`` and ``UNKNOWN`` are drawn."""
 DEFAULT_COLORS_PATH = Path(__file__).resolve().parents[2] / "resources" / "colors.json"
@@ -200,45 +203,43 @@ def _cells(converted: np.ndarray) -> np.ndarray:
 
 
 def _check_range(value, space: str, what: str) -> Range:
-    lower, upper = (tuple(int(v) for v in bound) for bound in value)
-    if len(lower) != 3 or len(upper) != 3:
-        raise ValueError(f"{what}: a range is [[3 lower values], [3 upper values]]")
-    for lo, hi, top in zip(lower, upper, CHANNEL_MAX[space], strict=True):
-        if not 0 <= lo <= hi <= top:
-            raise ValueError(f"{what}: bounds {list(lower)}–{list(upper)} must satisfy 0 ≤ lower ≤ upper ≤ "
-                             f"{list(CHANNEL_MAX[space])} in {space}")
+    """An inclusive range ``[[3 lower], [3 upper]]`` of whole channel values within ``space``'s bounds."""
+    lower, upper = (_channels(bound, space, f"{what} {side}")
+                    for side, bound in zip(("lower", "upper"), array(value, what, 2), strict=True))
+    if any(lo > hi for lo, hi in zip(lower, upper, strict=True)):
+        raise ValueError(f"{what}: bounds {list(lower)}–{list(upper)} must satisfy 0 ≤ lower ≤ upper ≤ "
+                         f"{list(CHANNEL_MAX[space])} in {space}")
     return lower, upper
 
 
+def _channels(value, space: str, what: str) -> tuple[int, int, int]:
+    """Three whole channel values, each within 0 … its maximum in ``space``."""
+    bounds = CHANNEL_MAX[space]
+    return tuple(integer(v, f"{what}[{i}]", 0, bounds[i]) for i, v in enumerate(array(value, what, 3)))
+
+
 def _check_bgr(value, what: str) -> tuple[int, int, int]:
-    bgr = tuple(int(v) for v in value)
-    if len(bgr) != 3 or not all(0 <= v <= 255 for v in bgr):
-        raise ValueError(f"{what}: 'bgr' must be three integers 0–255")
-    return bgr
+    return tuple(integer(v, f"{what} 'bgr'[{i}]", 0, 255) for i, v in enumerate(array(value, f"{what} 'bgr'", 3)))
 
 
 def colors_from_dict(doc: dict) -> ColorTable:
-    """A ColorTable from its JSON document; raises ValueError, KeyError or TypeError when malformed."""
-    if not isinstance(doc, dict):
-        raise ValueError("a colour table is a JSON object")
+    """A ColorTable from its JSON document; raises ValueError when malformed."""
+    mapping(doc, "a colour table")
     if doc.get("format") != COLORS_FORMAT or doc.get("version") not in COLORS_VERSIONS:
         raise ValueError(f'expected "format": "{COLORS_FORMAT}", "version": {COLORS_VERSION}')
-    balance = doc.get("balance", "board" if doc["version"] >= 2 else "none")
-    if balance not in BALANCES:
-        raise ValueError(f"'balance' must be one of {BALANCES}, not {balance!r}")
-    space = doc["space"]
-    if space not in SPACES:
-        raise ValueError(f"'space' must be one of {SPACES}, not {space!r}")
-    entries = doc["colors"]
-    if not isinstance(entries, dict) or set(entries) != set(COLOR_NAMES):
+    balance = choice(doc.get("balance", "board" if doc["version"] >= 2 else "none"), BALANCES, "'balance'")
+    space = choice(doc.get("space"), SPACES, "'space'")
+    entries = mapping(doc.get("colors"), "'colors'")
+    if set(entries) != set(COLOR_NAMES):
         raise ValueError(f"'colors' must hold exactly {', '.join(COLOR_NAMES)}")
     classes = []
     for name in COLOR_NAMES:
-        entry = entries[name]
-        ranges = {s: tuple(_check_range(r, s, f"{name} {s} range {i}") for i, r in enumerate(entry[s])) for s in SPACES}
+        entry = mapping(entries[name], name)
+        ranges = {s: tuple(_check_range(r, s, f"{name} {s} range {i}")
+                           for i, r in enumerate(array(entry.get(s), f"{name} {s}"))) for s in SPACES}
         if not ranges[space]:
             raise ValueError(f"{name}: no {space} range")
-        classes.append(ColorClass(name, _check_bgr(entry["bgr"], name), ranges["HSV"], ranges["YCrCb"]))
+        classes.append(ColorClass(name, _check_bgr(entry.get("bgr"), name), ranges["HSV"], ranges["YCrCb"]))
     return ColorTable(space, tuple(classes), balance)
 
 
@@ -266,11 +267,11 @@ def load_colors(path: str | Path | None = None) -> ColorTable:
     """
     path = Path(path) if path is not None else DEFAULT_COLORS_PATH
     try:
-        return colors_from_dict(json.loads(path.read_text()))
+        return colors_from_dict(read_json(path, MAX_FILE_BYTES, "colour table"))
     except FileNotFoundError as error:
         raise BadFileError(f"colour file {path} does not exist; give an existing file or omit it for the "
                            "defaults") from error
-    except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError) as error:
+    except (OSError, ValueError) as error:
         raise BadFileError(f"colour file {path} is not a valid colour table ({error}); it was left untouched "
                            "— fix it or save it again from the colour tuner") from error
 

@@ -82,6 +82,24 @@ class DepthCorrection:
                 f"(board residual {self.residual_mm:.1f} mm)")
 
 
+def check_depth_correction(correction: DepthCorrection) -> None:
+    """Raise ValueError unless ``correction`` holds finite numbers a working camera's fit gives: a scale within
+    ``UNITS_RATIO`` of 1, an offset within ``MAX_OFFSET_MM``, a tilt within ``MAX_MISALIGNMENT_DEG``, a
+    non-negative residual and sample count."""
+    numbers = (correction.scale, correction.offset_mm, *correction.tilt, *correction.curvature, correction.residual_mm)
+    if len(correction.tilt) != 2 or len(correction.curvature) != 3 or not all(map(math.isfinite, numbers)):
+        raise ValueError("the depth correction needs finite numbers: a scale, an offset, 2 tilts and 3 curvatures")
+    if not 1 / UNITS_RATIO <= correction.scale <= UNITS_RATIO:
+        raise ValueError(f"the depth correction's scale {correction.scale:g} is not near 1 "
+                         f"({1 / UNITS_RATIO:.2g} … {UNITS_RATIO:g})")
+    if abs(correction.offset_mm) > MAX_OFFSET_MM:
+        raise ValueError(f"the depth correction's offset {correction.offset_mm:+g} mm is beyond ±{MAX_OFFSET_MM:g} mm")
+    if math.hypot(*correction.misalignment_deg) > MAX_MISALIGNMENT_DEG:
+        raise ValueError(f"the depth correction's tilt is beyond {MAX_MISALIGNMENT_DEG:g}°")
+    if correction.residual_mm < 0 or correction.samples < 0:
+        raise ValueError("the depth correction's residual and samples cannot be negative")
+
+
 def board_plane_depth(pixels: np.ndarray, T_camera_world: np.ndarray, K, distortion, plane_z: float = 0.0):
     """Depth (mm along the optical axis) at which each pixel's ray meets the plane z = ``plane_z``; NaN if the
     ray points away from it."""

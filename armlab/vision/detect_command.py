@@ -8,9 +8,14 @@ Without ``--calibration`` the frame's own AprilTags calibrate the camera first.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from typing import TYPE_CHECKING
+
+from armlab.json_output import json_text
+from armlab.output_paths import output_file
+
+IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg")
+"""Image files ``--image`` writes."""
 
 if TYPE_CHECKING:
     from armlab.hardware.camera import Frame
@@ -31,20 +36,24 @@ def run_detect(args: argparse.Namespace) -> int:
     import cv2
 
     from armlab.board import DEFAULT_BOARD, load_board
+    from armlab.files import write_bytes_atomic
     from armlab.hardware.frame_folder import load_frame
     from armlab.vision.block_drawing import draw_detections
     from armlab.vision.blocks import DetectionConfig, detect_blocks
     from armlab.vision.colors import load_colors
 
+    image_path = output_file(args.image, IMAGE_EXTENSIONS, "--image") if args.image else None
     frame = load_frame(args.frame_dir)
     colors = load_colors(args.colors)
     board = load_board(args.board) if args.board else DEFAULT_BOARD
     calibration = calibration_for(frame, args.calibration, board)
     detections = detect_blocks(frame, calibration, DetectionConfig(colors=colors, board=board))
-    if args.image:
-        cv2.imwrite(args.image, draw_detections(frame.color, detections, calibration, colors))
-    json.dump(detections.to_dict(), sys.stdout, indent=2)
-    print()
+    text = json_text(detections.to_dict())
+    if image_path:
+        _, encoded = cv2.imencode(image_path.suffix.lower(), draw_detections(frame.color, detections, calibration,
+                                                                              colors))
+        write_bytes_atomic(image_path, encoded.tobytes())
+    sys.stdout.write(text)
     return 0
 
 
@@ -62,6 +71,7 @@ def add_detect_parser(subparsers) -> argparse.ArgumentParser:
     parser = subparsers.add_parser("detect", help="blocks and distractors in a saved frame folder (world mm)")
     parser.add_argument("frame_dir", help="frame folder (color.png, depth.png, camera.json, joints.json)")
     add_detection_options(parser)
-    parser.add_argument("--image", metavar="PNG", help="also write the frame with the detections drawn")
+    parser.add_argument("--image", metavar="PNG", help="also write the frame with the detections drawn (.png or "
+                        ".jpg)")
     parser.set_defaults(handler=run_detect)
     return parser

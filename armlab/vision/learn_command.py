@@ -9,8 +9,10 @@ also writes it, atomically, for ``armlab detect --colors`` or the station's colo
 from __future__ import annotations
 
 import argparse
-import json
 import sys
+
+from armlab.json_output import json_text
+from armlab.output_paths import output_file
 
 
 def learn_from_folders(folders, board_name: str | None = None):
@@ -45,11 +47,13 @@ def run_learn(args: argparse.Namespace) -> int:
     """Handler of ``armlab learn-colors``; ArmLabError propagates to the caller's one-line message."""
     from armlab.vision.colors import colors_to_dict, save_colors
 
+    if args.save:
+        output_file(args.save, (".json",), "--save")
     table, counts = learn_from_folders(args.frame_dirs, args.board)
+    text = json_text({"pixels": counts, "table": colors_to_dict(table)})
     if args.save:
         save_colors(args.save, table)
-    json.dump({"pixels": counts, "table": colors_to_dict(table)}, sys.stdout, indent=2)
-    print()
+    sys.stdout.write(text)
     return 0
 
 
@@ -57,7 +61,7 @@ def add_learn_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``learn-colors`` subcommand to an ``argparse`` subparsers object."""
     parser = subparsers.add_parser("learn-colors", help="a colour table learned from labelled frame folders")
     parser.add_argument("frame_dirs", nargs="+", metavar="FRAME_DIR", help="frame folders with truth.json")
-    parser.add_argument("--save", metavar="FILE", help="also write the table to this colour file")
+    parser.add_argument("--save", metavar="FILE", help="also write the table to this colour file (.json)")
     parser.add_argument("--board", help="board layout: a name in resources/boards or a JSON file (default rob550)")
     parser.set_defaults(handler=run_learn)
     return parser

@@ -9,11 +9,10 @@ AprilTags calibrate the camera first.
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from armlab.json_output import print_json
 from armlab.vision.detect_command import add_detection_options, calibration_for
 
 
@@ -56,9 +55,7 @@ def run_score(args: argparse.Namespace) -> int:
                         "depth": cal.depth.describe()},
         **result.score.to_dict(),
     }
-    json.dump(document, sys.stdout, indent=2)
-    print()
-    return 0
+    return print_json(document)
 
 
 def add_score_parser(subparsers) -> argparse.ArgumentParser:

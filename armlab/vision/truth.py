@@ -18,15 +18,18 @@ board tags fully visible.
 
 from __future__ import annotations
 
-import json
-import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from armlab.camera_intrinsics import MAX_IMAGE_SIDE
 from armlab.errors import BadFileError
+from armlab.file_reading import MB, read_json
 from armlab.files import write_json_atomic
+from armlab.json_values import array, choice, flag, integer, mapping, number, text
 
 TRUTH_FILE = "truth.json"
+MAX_FILE_BYTES = 10 * MB
+"""Largest truth.json read (a piece takes about 200 bytes)."""
 KINDS = ("cube", "distractor", "unsure")
 COLORS = ("red", "orange", "yellow", "green", "blue", "violet", "other")
 SIZES = ("large", "small")
@@ -77,35 +80,26 @@ class Truth:
 
 def _piece(doc, index: int) -> Piece:
     what = f"piece {index}"
-    if not isinstance(doc, dict):
-        raise ValueError(f"{what} is not an object")
-    u, v = float(doc["u"]), float(doc["v"])
-    if not (math.isfinite(u) and math.isfinite(v)):
-        raise ValueError(f"{what}: u and v must be finite pixels")
-    kind, color, size = doc.get("kind", "cube"), doc.get("color", "other"), doc.get("size")
-    if kind not in KINDS:
-        raise ValueError(f"{what}: kind {kind!r} is not one of {KINDS}")
-    if color not in COLORS:
-        raise ValueError(f"{what}: color {color!r} is not one of {COLORS}")
-    if size is not None and size not in SIZES:
-        raise ValueError(f"{what}: size {size!r} is not one of {SIZES} or null")
-    level = doc.get("stack_level", 0)
-    if isinstance(level, bool) or not isinstance(level, int) or level < 0:
-        raise ValueError(f"{what}: stack_level must be a whole number ≥ 0")
-    return Piece(u, v, kind, color, size, level, bool(doc.get("on_board", True)), bool(doc.get("touching", False)),
-                 str(doc.get("note", "")))
+    mapping(doc, what)
+    u, v = (number(doc.get(key), f"{what}: {key}", 0.0, MAX_IMAGE_SIDE) for key in ("u", "v"))
+    return Piece(u, v, choice(doc.get("kind", "cube"), KINDS, f"{what}: kind"),
+                 choice(doc.get("color", "other"), COLORS, f"{what}: color"),
+                 choice(doc.get("size"), (*SIZES, None), f"{what}: size"),
+                 integer(doc.get("stack_level", 0), f"{what}: stack_level", 0),
+                 flag(doc.get("on_board", True), f"{what}: on_board"),
+                 flag(doc.get("touching", False), f"{what}: touching"), text(doc.get("note", ""), f"{what}: note"))
 
 
 def truth_from_dict(doc) -> Truth:
-    """A Truth from its JSON document; raises ValueError, KeyError or TypeError when malformed."""
-    if not isinstance(doc, dict):
-        raise ValueError("truth.json holds one JSON object")
-    pieces = doc.get("pieces", [])
-    if not isinstance(pieces, list):
-        raise ValueError("'pieces' must be a list")
+    """A Truth from its JSON document; raises ValueError when malformed."""
+    mapping(doc, "truth.json")
+    pieces = array(doc.get("pieces", []), "'pieces'")
+    excluded = array(doc.get("excluded", []), "'excluded'")
     known = {"pieces", "calibration_ok", "excluded", "labeller_notes"}
-    return Truth(tuple(_piece(p, i) for i, p in enumerate(pieces)), bool(doc.get("calibration_ok", True)),
-                 tuple(str(e) for e in doc.get("excluded", [])), str(doc.get("labeller_notes", "")),
+    return Truth(tuple(_piece(p, i) for i, p in enumerate(pieces)),
+                 flag(doc.get("calibration_ok", True), "'calibration_ok'"),
+                 tuple(text(e, f"'excluded'[{i}]") for i, e in enumerate(excluded)),
+                 text(doc.get("labeller_notes", ""), "'labeller_notes'"),
                  {k: v for k, v in doc.items() if k not in known})
 
 
@@ -126,10 +120,10 @@ def load_truth(frame_dir: str | Path) -> Truth:
     """The labels of a frame folder; raises BadFileError naming the file when missing or invalid."""
     path = Path(frame_dir) / TRUTH_FILE
     try:
-        return truth_from_dict(json.loads(path.read_text()))
+        return truth_from_dict(read_json(path, MAX_FILE_BYTES, "truth file"))
     except FileNotFoundError as error:
         raise BadFileError(f"{path} does not exist; label the frame first (armlab label {frame_dir})") from error
-    except (OSError, ValueError, KeyError, TypeError, RecursionError) as error:
+    except (OSError, ValueError) as error:
         raise BadFileError(f"{path} is not a valid truth file ({error}); it was left untouched — fix it or label "
                            "the frame again") from error
 

@@ -130,7 +130,7 @@ def test_profile_registers_are_written_only_when_the_times_change(arm, clock):
         ([0.0, -1.8, 1.55, 2.5, 0.0], 2.0, r"wrist_angle target 2\.500 rad is outside its limits"),
         ([0.0, 2.5, 1.55, 0.8, 0.0], 5.0, r"shoulder target 2\.500 rad is outside its limits"),
         (
-            [0.0, 0.0, 1.55, 0.8, 0.0],
+            [0.0, 0.0, 0.5, 0.8, 0.0],
             1.0,
             r"shoulder would move 1\.\d+ rad in 1\.00 s = 1\.80 rad/s, above its "
             r"1\.00 rad/s limit; use a moving time of at least 1\.80 s",
@@ -147,15 +147,14 @@ def test_bad_commands_are_refused_without_writing_anything(arm, goal, moving_tim
     assert registers(arm, COMMAND_REGISTERS, ARM_IDS) == before
 
 
-def test_estop_mid_move_stops_every_servo_within_50_ms(arm, chain, clock):
+def test_estop_mid_move_stops_every_servo_within_50_ms(arm, chain, clock, wait_for):
     arm.set_positions([0.8, -0.8, 0.8, 0.0, 0.8], 2.0, 0.3)
     clock.sleep(1.0)
     assert abs(arm.state.velocities[0]) > 0.3  # in flight
     started = clock.now()
     arm.estop()
+    assert wait_for(lambda: not any(chain.servo(sid).read(64, 1)[1][0] for sid in ALL_IDS), 0.050, step=0.0005)
     took = clock.now() - started
-    torque = {sid: chain.servo(sid).read(64, 1)[1][0] for sid in ALL_IDS}
-    assert torque == {sid: 0 for sid in ALL_IDS}
     assert took < 0.050, f"e-stop took {took * 1000:.1f} ms"
     stopped = true_angles(chain)
     clock.sleep(0.5)

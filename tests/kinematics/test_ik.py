@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from armlab.kinematics import fk_pox, solve_ik
+from armlab.kinematics.collision import self_collision
 from armlab.kinematics.geometry import JOINT_LOWER, JOINT_UPPER, SHOULDER_HEIGHT
 from armlab.kinematics.grasp import plan_grasp
 from armlab.kinematics.pose import approach_angles
@@ -22,13 +23,18 @@ def _reproduces(q, position, pitch, roll):
 
 
 def test_round_trip_on_random_configurations():
+    """A configuration clear of the arm's own column comes back as the nearest solution; one that runs into it
+    never comes back."""
     rng = np.random.default_rng(7)
     for q in rng.uniform(JOINT_LOWER, JOINT_UPPER, size=(10_000, 5)):
         T = fk_pox(q)
         pitch, roll = approach_angles(T)
         result = solve_ik(T[:3, 3], pitch, roll, current=q, floor_z=None)
-        assert result.ok, result.reason
-        assert np.abs(result.best - q).max() < 1e-6, "nearest solution must be the configuration itself"
+        if self_collision(q) is None:
+            assert result.ok, result.reason
+            assert np.abs(result.best - q).max() < 1e-6, "nearest solution must be the configuration itself"
+        else:
+            assert all(np.abs(solution - q).max() > 1e-6 for solution in result.solutions)
         for solution in result.solutions:
             assert _reproduces(solution, T[:3, 3], pitch, roll)
             assert np.all(solution >= JOINT_LOWER) and np.all(solution <= JOINT_UPPER)

@@ -1,7 +1,5 @@
 """The state machine on the simulated station: routines, failures, and an e-stop that acts within 50 ms."""
 
-import time
-
 import numpy as np
 
 from armlab.kinematics.geometry import HOME
@@ -40,11 +38,11 @@ def test_estop_during_a_move_turns_every_servo_off_within_50_ms(station):
         assert station.clock.now() - start < 3.0, "the arm is in the middle of the move"
         machine.tick()
         station.clock.sleep(0.005)
-    began = time.perf_counter()
+    sent = station.clock.now()
     machine.estop()
-    elapsed = time.perf_counter() - began
-    assert all(_torque(station, sid) == 0 for sid in range(1, 8))
-    assert elapsed < 0.050
+    while any(_torque(station, sid) for sid in range(1, 8)):  # the broadcast is on its way to the servos
+        assert station.clock.now() - sent < 0.050, "torque still on 50 ms after the e-stop"
+        station.clock.sleep(0.0005)
     assert machine.state == State.ESTOP and "EMERGENCY STOP" in machine.status
     assert not machine.busy
     stopped_at = station.arm.state.positions

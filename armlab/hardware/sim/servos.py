@@ -6,7 +6,9 @@ the pty master, parses instruction packets and writes the servos' status packets
 crossed the line at 1 Mbaud (``LINE_S_PER_BYTE``, clock time); the clock follows the bytes through the pty. Baud
 rate is otherwise irrelevant on a pty and is not checked. ``unplug()`` closes the pty (the SDK then gets I/O
 errors and the path disappears); ``replug()`` opens a new pty behind the *same* path, so a driver can reconnect
-by port name.
+by port name. Injected faults: dropped or corrupted status packets (``set_reply_faults``), a servo that ignores
+the bus (``VirtualServo.set_responsive``), a servo that misses Sync Write packets but hears everything else
+(``miss_sync_writes``).
 
 ``rx200_chain`` builds the seven servos of an Interbotix RX200 in factory state, resting in the sleep pose.
 """
@@ -21,7 +23,7 @@ import shutil
 import tempfile
 import threading
 import tty
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Set
 
 from armlab.clock import Clock
 from armlab.errors import HardwareError
@@ -65,6 +67,7 @@ class VirtualServoChain:
         self._fault_lock = threading.Lock()
         self._drop = self._corrupt = 0.0
         self._rng = random.Random(0)
+        self._sync_writes_to_miss: dict[VirtualServo, int] = {}
         self.before_answer: Callable[[], None] | None = None
         """Called on the I/O thread before each batch of packets is handled (the workcell steps its world there,
         so every reply reflects the world at that moment)."""
@@ -114,6 +117,22 @@ class VirtualServoChain:
         with self._fault_lock:
             self._drop, self._corrupt = drop, corrupt
             self._rng = random.Random(seed)
+
+    def miss_sync_writes(self, servo_id: int, count: int = 1) -> None:
+        """Make servo ``servo_id`` miss the next ``count`` Sync Write packets on the line (noise at its end: it
+        carries out neither its own entry nor one for its Secondary ID), while it hears and answers everything
+        else."""
+        servo = self.servo(servo_id)
+        with self._fault_lock:
+            self._sync_writes_to_miss[servo] = count
+
+    def _missing_this_sync_write(self) -> set[VirtualServo]:
+        """The servos that miss the Sync Write packet being handled (each such fault is used up by one)."""
+        with self._fault_lock:
+            missing = {servo for servo, count in self._sync_writes_to_miss.items() if count > 0}
+            for servo in missing:
+                self._sync_writes_to_miss[servo] -= 1
+            return missing
 
     # ----- pty and I/O thread -------------------------------------------------------------------------------
 
@@ -323,8 +342,9 @@ class VirtualServoChain:
             return []
         address, length = _word(params, 0), _word(params, 2)
         step = 1 + length
+        deaf = self._missing_this_sync_write()
         for i in range(4, len(params) - step + 1, step):
-            self._write_entry(params[i], address, params[i + 1:i + step])
+            self._write_entry(params[i], address, params[i + 1:i + step], deaf)
         return []
 
     def _bulk_write(self, packet: p2.Packet, primary: VirtualServo | None) -> list[bytes]:
@@ -337,13 +357,15 @@ class VirtualServoChain:
             i += 5 + length
         return []
 
-    def _write_entry(self, dxl_id: int, address: int, data: bytes) -> None:
-        """One Sync/Bulk Write entry: the addressed servo, then silently every servo shadowing that ID."""
+    def _write_entry(self, dxl_id: int, address: int, data: bytes, deaf: Set[VirtualServo] = frozenset()) -> None:
+        """One Sync/Bulk Write entry: the addressed servo, then silently every servo shadowing that ID; servos in
+        ``deaf`` did not hear the packet."""
         servo = self._primary(dxl_id)
-        if servo is not None:
+        if servo is not None and servo not in deaf:
             servo.write(address, data)
         for shadow in self._shadows(dxl_id):
-            shadow.write(address, data, via_secondary=True)
+            if shadow not in deaf:
+                shadow.write(address, data, via_secondary=True)
 
     _HANDLERS = {
         p2.PING: _ping, p2.READ: _read, p2.WRITE: _write, p2.REG_WRITE: _reg_write, p2.ACTION: _action,

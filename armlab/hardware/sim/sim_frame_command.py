@@ -6,22 +6,20 @@ writes (``frame_folder.save_frame``: color.png, depth.png, camera.json, joints.j
 from the world the frame was rendered from (``truth_labels.frame_truth``) and a SOURCE.md saying how it was
 made. All frames share one camera, the lab camera posed by seed C (default: its fixed pose), with the arm asleep;
 each frame's noise and station look (``StationLook.sample``; clean with ``--ideal-camera``) follow its scene
-seed. OUT_DIR must be new or empty: the folders are written into a hidden folder beside it, which becomes OUT_DIR
-only once every frame is written (and is removed on failure).
+seed. OUT_DIR must be empty or new in an existing folder: the folders are written into a hidden folder beside
+it, which becomes OUT_DIR only once every frame is written (and is removed on failure).
 Prints one JSON document: the output folder and, per frame, its folder, seed and label counts.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import shutil
-import sys
-import tempfile
 from pathlib import Path
 
 from armlab.errors import ArmLabError
+from armlab.files import write_folder_atomic
+from armlab.json_output import print_json
+from armlab.output_paths import output_folder
 
 DEFAULT_SCENE = "lab_mixed:1"
 
@@ -31,20 +29,9 @@ def folder_name(name: str, level: int, seed: int) -> str:
 
 
 def _check_target(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise ArmLabError(f"{out} is a file; give a folder that does not exist yet or is empty")
+    output_folder(out, "OUT_DIR")
     if out.is_dir() and any(out.iterdir()):
         raise ArmLabError(f"{out} is not empty; give a new or empty folder (nothing was written)")
-
-
-def _staging_folder(out: Path) -> Path:
-    """A new hidden folder beside ``out`` to write into."""
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        return Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=out.parent))
-    except OSError as error:
-        raise ArmLabError(f"cannot write into {out.parent} ({error.strerror or error}); choose a folder you can "
-                          "write to") from None
 
 
 def _source_text(folder: str, name: str, level: int, seed: int, camera_seed: int | None, ideal_camera: bool,
@@ -94,31 +81,24 @@ def write_sim_frames(out_dir, name: str = "lab_mixed", level: int = 1, seed: int
         scenes = [make_scene(name, level, s) for s in seeds]
     except ValueError as error:
         raise ArmLabError(f"--scene {name}:{level}: {error}") from None
-    staging = _staging_folder(out)
     summary = []
     try:
-        for s, objects in zip(seeds, scenes, strict=True):
-            look = StationLook.ideal() if ideal_camera else None
-            frame, result = simulated_frame(objects, camera_seed=camera_seed, seed=s, look=look)
-            truth = frame_truth(result)
-            sub = folder_name(name, level, s)
-            save_frame(frame, staging / sub)
-            save_truth(staging / sub, truth)
-            (staging / sub / "SOURCE.md").write_text(_source_text(sub, name, level, s, camera_seed, ideal_camera,
-                                                                  result, truth))
-            summary.append({"folder": str(out / sub), "seed": s, "pieces": len(truth.pieces),
-                            "cubes": sum(p.scored_cube for p in truth.pieces),
-                            "calibration_ok": truth.calibration_ok})
-        if out.is_dir():
-            out.rmdir()
-        os.replace(staging, out)
+        with write_folder_atomic(out, only_into_empty=True) as staging:
+            for s, objects in zip(seeds, scenes, strict=True):
+                look = StationLook.ideal() if ideal_camera else None
+                frame, result = simulated_frame(objects, camera_seed=camera_seed, seed=s, look=look)
+                truth = frame_truth(result)
+                sub = folder_name(name, level, s)
+                save_frame(frame, staging / sub)
+                save_truth(staging / sub, truth)
+                (staging / sub / "SOURCE.md").write_text(_source_text(sub, name, level, s, camera_seed,
+                                                                      ideal_camera, result, truth))
+                summary.append({"folder": str(out / sub), "seed": s, "pieces": len(truth.pieces),
+                                "cubes": sum(p.scored_cube for p in truth.pieces),
+                                "calibration_ok": truth.calibration_ok})
     except OSError as error:
-        shutil.rmtree(staging, ignore_errors=True)
         raise ArmLabError(f"cannot write the frames into {out} ({error.strerror or error}); nothing was left "
                           "there") from None
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
     return summary
 
 
@@ -128,9 +108,7 @@ def run_sim_frame(args: argparse.Namespace) -> int:
 
     name, level = parse_scene(args.scene)
     frames = write_sim_frames(args.out_dir, name, level, args.seed, args.count, args.camera_seed, args.ideal_camera)
-    json.dump({"out_dir": str(args.out_dir), "scene": name, "level": level, "frames": frames}, sys.stdout, indent=2)
-    print()
-    return 0
+    return print_json({"out_dir": str(args.out_dir), "scene": name, "level": level, "frames": frames})
 
 
 def add_sim_frame_parser(subparsers) -> argparse.ArgumentParser:
