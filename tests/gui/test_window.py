@@ -90,21 +90,24 @@ def test_every_view_renders_and_is_saved_as_a_screenshot(qtbot, window):
 
 @pytest.mark.parametrize("trigger", ["button", "space", "escape"])
 def test_estop_during_a_move_turns_every_servo_off_within_50_ms(qtbot, realtime_window, trigger):
+    """Within 50 ms of the station's clock (the workcell's simulated time, paced to real time here so the e-stop
+    lands mid-move); how long it takes on the computer's own clock is measured by benchmarks/bus.py."""
     window = realtime_window
     initialize(qtbot, window)
     station = window.station
+    clock = station.clock
     window.machine.start("repeat", move_joints(station.control, np.array([1.0, 0.3, -0.2, 0.4, 0.5]), 6.0),
                          "moving")
     qtbot.waitUntil(lambda: np.max(np.abs(station.arm.state.velocities)) > 0.1, timeout=5000)
     torque_off_at = []
 
     def watch_servos():
-        while any(torques(station)) and time.perf_counter() - began < 2.0:
+        while any(torques(station)) and clock.now() - began < 2.0:
             time.sleep(0.0005)
-        torque_off_at.append(time.perf_counter())
+        torque_off_at.append(clock.now())
 
     watcher = threading.Thread(target=watch_servos)
-    began = time.perf_counter()
+    began = clock.now()
     watcher.start()
     if trigger == "button":
         press(qtbot, window, "EMERGENCY STOP")
@@ -114,7 +117,7 @@ def test_estop_during_a_move_turns_every_servo_off_within_50_ms(qtbot, realtime_
     watcher.join()
     elapsed = torque_off_at[0] - began
     assert not any(torques(station))
-    assert elapsed < 0.050, f"{elapsed * 1000:.1f} ms"
+    assert elapsed < 0.050, f"{elapsed * 1000:.1f} ms of the station's clock"
     assert window.machine.state == "estop"
     qtbot.waitUntil(lambda: "EMERGENCY STOP" in window.status_label.text(), timeout=2000)
     stopped_at = station.arm.state.positions

@@ -1,6 +1,7 @@
-"""Every event at every level on one seed, on the simulated workcell with the realistic arm errors, scored
-from the world's ground truth (full points inside the time limit; To the sky's maximum is the arm's kinematic
-limit); and the ``armlab event`` command's JSON.
+"""Every event at its highest level (its hardest layout) on one seed, on the simulated workcell with the
+realistic arm errors and camera, scored from the world's ground truth (full points inside the time limit; To the
+sky's maximum is the arm's kinematic limit); and the ``armlab event`` command's JSON on a level 1. Every level
+over 20 seeds is ``benchmarks/events.py``'s job.
 """
 
 import json
@@ -11,7 +12,7 @@ from armlab.app import main
 from armlab.tasks.event_command import run_event
 from armlab.tasks.events import EVENTS
 
-CASES = [(name, level) for name, event in EVENTS.items() for level in event.levels]
+CASES = [(name, max(event.levels)) for name, event in EVENTS.items()]
 
 
 @pytest.mark.parametrize(("name", "level"), CASES)
