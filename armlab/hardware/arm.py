@@ -772,8 +772,9 @@ class RX200:
 
         The arm is e-stopped from the first line. One Sync Write of Torque Enable = 0, ahead of routine bus
         traffic, reaches every servo that listens: sent from the calling thread, or with ``wait=False`` from the
-        driver's e-stop thread, so that the caller never waits for the bus. The state thread then writes it to
-        each servo until that servo confirms, after a reconnect too; ``estop_status`` says which have.
+        driver's e-stop thread, so that the caller never waits for the bus. The e-stop thread then writes it to
+        each servo at once, and the state thread again until each has confirmed, after a reconnect too;
+        ``estop_status`` says which have.
         """
         with self._estop_lock:
             self._estop = EStopProgress()
@@ -782,17 +783,18 @@ class RX200:
             self._gripper = None
         if wait or self._estop_thread is None:
             self._broadcast_torque_off(ALL_IDS)
-        else:
-            self._estop_wanted.set()
+        self._estop_wanted.set()
 
     def _run_estops(self) -> None:
-        """The e-stop thread: send the broadcast of every ``estop(wait=False)``."""
+        """The e-stop thread: for every ``estop``, the broadcast (again, if the caller sent it: a Sync Write
+        costs well under a millisecond) and at once each servo's confirming write, ahead of the state thread's
+        next cycle (``_confirm_estop``)."""
         while True:
             self._estop_wanted.wait()
             if self._stop.is_set():
                 return
             self._estop_wanted.clear()
-            self._broadcast_torque_off(ALL_IDS)
+            self._confirm_estop()
 
     def _broadcast_torque_off(self, ids) -> None:
         """One Sync Write of Torque Enable = 0 to ``ids`` ahead of routine traffic (servos do not confirm it);
@@ -803,8 +805,9 @@ class RX200:
             log.warning("e-stop broadcast not sent (%s); torque off is retried servo by servo", exc)
 
     def _confirm_estop(self) -> None:
-        """State thread: Torque Enable = 0 again to every e-stopped servo that has not confirmed it, as one Sync
-        Write to them all and then a direct write to each, whose status packet is the confirmation."""
+        """Torque Enable = 0 (again) to every e-stopped servo that has not confirmed it, as one Sync Write to them
+        all and then a direct write to each, whose status packet is the confirmation (the e-stop thread once per
+        e-stop, the state thread every cycle until none is left)."""
         progress = self._estop
         if progress is None or not progress.pending or self.bus.lost:
             return
@@ -817,7 +820,7 @@ class RX200:
                 if self._estop is None:
                     return
                 try:
-                    self.bus.write(sid, "Torque_Enable", 0, ignore_alert=True, retries=0)
+                    self.bus.write(sid, "Torque_Enable", 0, ignore_alert=True, retries=0, urgent=True)
                 except PortLostError:
                     return
                 except ServoError as exc:
