@@ -176,7 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_sim_frame_parser(sub)
     from armlab.gui.label_command import add_label_parser
     add_label_parser(sub)
-    from armlab.tasks.event_command import add_event_parser
+    from armlab.event_command import add_event_parser
     add_event_parser(sub)
     return parser
 

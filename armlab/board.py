@@ -36,6 +36,14 @@ TAG_SIZE_RANGE_MM = (5.0, 500.0)
 TAG_FAMILIES = ("tag16h5", "tag25h9", "tag36h11", "tagCircle21h7", "tagCircle49h12", "tagCustom48h12",
                 "tagStandard41h12", "tagStandard52h13")
 """The AprilTag families pupil-apriltags detects."""
+MOUNT_X_MM = (-75.0, 75.0)
+MOUNT_Y_MM = (-200.0, 75.0)
+"""The rectangle (world x and y ranges, mm) round the arm's base where nothing may be placed."""
+
+
+def in_mount_area(x: float, y: float, margin: float = 0.0, mount_x=MOUNT_X_MM, mount_y=MOUNT_Y_MM) -> bool:
+    """True when (x, y) mm lies within ``margin`` mm of the mount area (``mount_x``, ``mount_y`` ranges, mm)."""
+    return mount_x[0] - margin <= x <= mount_x[1] + margin and mount_y[0] - margin <= y <= mount_y[1] + margin
 
 
 @dataclass(frozen=True)

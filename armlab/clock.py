@@ -19,9 +19,13 @@ from typing import Protocol
 
 class Clock(Protocol):
     """Something that tells the time (s), can wait, and makes the threads and locks that wait on it;
-    ``simulated`` is True for the simulated workcell's clock."""
+    ``simulated`` is True for the simulated workcell's clock, ``speed`` is the most clock seconds that pass per
+    real second (1 for real time, infinite for an unpaced simulation)."""
 
     simulated: bool
+
+    @property
+    def speed(self) -> float: ...
 
     def now(self) -> float: ...
 
@@ -36,6 +40,8 @@ class Clock(Protocol):
     def lock(self): ...
 
     def event(self): ...
+
+    def leave(self) -> None: ...
 
     def executor(self, workers: int, name: str) -> Executor: ...
 
@@ -75,6 +81,9 @@ class WallClock:
 
     def event(self) -> threading.Event:
         return threading.Event()
+
+    def leave(self) -> None:
+        """Real time holds no thread back: every thread is already an ordinary one."""
 
     def executor(self, workers: int, name: str) -> ThreadPoolExecutor:
         return ThreadPoolExecutor(workers, thread_name_prefix=name)

@@ -43,7 +43,7 @@ from armlab.motion import current_joints, move_to, set_gripper
 from armlab.routes import PASS_OVER_MM, hub_route, obstruction, rise_first
 from armlab.routines import Routine, RoutineError, Until
 from armlab.vision.arm_height import height_error
-from armlab.vision.blocks import Block, Detections, Distractor, detect_blocks
+from armlab.vision.blocks import Block, Detections, Distractor
 
 EDGE_MM = {"large": 38.0, "small": 25.0}
 """Block edge (mm) by size class."""
@@ -289,8 +289,8 @@ class Planner:
             yield from self._lift()
             yield from self._withdraw()
             yield from move_to(station, LOOK, self.settings.travel_speed)
-        config = self.station.detection_config
-        seen = yield from self._on_new_frame(lambda frame, cal: detect_blocks(frame, cal, config), "block detection")
+        perception = self.station.perception
+        seen = yield from self._on_new_frame(lambda frame, _: perception.detect(frame), "block detection")
         self.scene = Detections(seen.blocks + tuple(self._still_hidden(seen)), seen.distractors)
         return self.scene
 

@@ -1,5 +1,5 @@
 """The station's parts, built once at start-up: the arm, its control thread, the camera, the state machine,
-the calibration in force, and — in simulation — the workcell they run on.
+the calibration in force, block perception, and — in simulation — the workcell they run on.
 
 ``build_simulated_station`` starts the built-in workcell (virtual servos over a pty, the world, the rendered
 camera) and drives it through the same driver and camera interface as the hardware; ``build_hardware_station``
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 from concurrent.futures import Executor, Future
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from armlab.arm_control import ArmControl
@@ -20,8 +20,8 @@ from armlab.errors import ArmLabError
 from armlab.files import write_json_atomic
 from armlab.hardware.arm import RX200
 from armlab.hardware.camera import Camera
+from armlab.perception import COLORS_FILE, Perception
 from armlab.statemachine import StateMachine
-from armlab.vision.blocks import DetectionConfig
 from armlab.vision.calibration import Calibration, load_calibration, save_calibration
 
 log = logging.getLogger(__name__)
@@ -47,10 +47,13 @@ class Station:
     board: BoardLayout = DEFAULT_BOARD
     jobs: Executor | None = None
     """Two workers for slow work, made on the station's clock when the station is assembled."""
+    perception: Perception = field(init=False)
+    """Block detection with the station's board and colour table, on the calibration in force."""
 
     def __post_init__(self):
         if self.jobs is None:
             self.jobs = self.clock.executor(2, "job")
+        self.perception = Perception(lambda: self.calibration, self.data_dir / COLORS_FILE, self.board)
 
     @property
     def simulated(self) -> bool:
@@ -61,9 +64,9 @@ class Station:
         return self.data_dir / CALIBRATION_FILE
 
     @property
-    def detection_config(self) -> DetectionConfig:
-        """Block detection settings for this station's board."""
-        return DetectionConfig(board=self.board)
+    def start_note(self) -> str:
+        """What the station loaded at start-up (calibration, colour table), for its user."""
+        return f"{self.calibration_note}; {self.perception.colors_note}"
 
     def run_job(self, function, *args) -> Future:
         """Run slow work (calibration, detection, file I/O) off the caller's thread."""
@@ -125,6 +128,7 @@ def _assemble(clock, arm, camera, data_dir, workcell=None, board: BoardLayout = 
     station = Station(clock=clock, arm=arm, control=control, camera=camera,
                       machine=StateMachine(control, clock), data_dir=Path(data_dir), workcell=workcell, board=board)
     station.load_saved_calibration()
+    station.perception.load_saved_colors()
     return station
 
 

@@ -7,14 +7,16 @@ The widget only wires controls to ``vision.color_tuning.ColorTuningModel``, whic
 
 (without ``--calibration`` the frame's own tags calibrate the camera; ``--colors`` is read and saved to, by
 default the shipped ``resources/colors.json``). In the station, ``open_tuner`` opens it on the camera's latest
-frame and hands saved tables to the detection thread.
+frame with the station's colour table, and a saved table goes through the station's ``Perception``: written to
+its data folder and used by every block detection from then on.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import replace
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -35,22 +37,25 @@ from PyQt6.QtWidgets import (
 
 from armlab.errors import ArmLabError
 from armlab.vision.color_tuning import ColorTuningModel, mask_share
-from armlab.vision.colors import CHANNEL_MAX, DEFAULT_COLORS_PATH, SPACES, ColorTable, load_colors
+from armlab.vision.colors import CHANNEL_MAX, DEFAULT_COLORS_PATH, SPACES, ColorTable, load_colors, save_colors
 
 CHANNELS = {"HSV": ("H", "S", "V"), "YCrCb": ("Y", "Cr", "Cb")}
 PREVIEW_WIDTH = 800
 
 
 class ColorTuner(QWidget):
-    """Tune the colour table on one frame; ``saved`` carries the table written to ``path``."""
+    """Tune the colour table on one frame; ``saved`` carries the table written to ``path`` by ``write(table)``
+    (default: ``save_colors`` to ``path``)."""
 
     saved = pyqtSignal(object)
 
-    def __init__(self, table: ColorTable, path: str | Path, frame=None, calibration=None, parent=None):
+    def __init__(self, table: ColorTable, path: str | Path, frame=None, calibration=None, parent=None,
+                 write: Callable[[ColorTable], None] | None = None):
         super().__init__(parent)
         self.setWindowTitle("Colour tuner")
         self.model = ColorTuningModel(table, frame, calibration)
         self.path = Path(path)
+        self.write = write or partial(save_colors, self.path)
         self._updating = False
         self.space = QComboBox()
         self.space.addItems(SPACES)
@@ -147,29 +152,24 @@ class ColorTuner(QWidget):
 
     def save(self) -> None:
         try:
-            self.model.save(self.path)
-        except OSError as error:
+            self.write(self.model.table)
+        except (OSError, ArmLabError) as error:
             self.status.setText(f"Could not save {self.path}: {error}")
             return
         self.status.setText(f"Saved {self.path}")
         self.saved.emit(self.model.table)
 
 
-def open_tuner(parent, station, detection) -> ColorTuner:
-    """Open the tuner on the station camera's latest frame; saved tables go to the detection thread's config
-    and to ``colors.json`` in the station's data folder."""
-    path = Path(station.data_dir) / "colors.json"
-    table = load_colors(path) if path.exists() else detection.config.colors
-    tuner = ColorTuner(table, path, parent=parent)
+def open_tuner(parent, station) -> ColorTuner:
+    """Open the tuner on the station camera's latest frame with the station's colour table; a saved table is
+    written to the station's data folder and put in force by its ``Perception``."""
+    perception = station.perception
+    tuner = ColorTuner(perception.colors, perception.colors_path, parent=parent,
+                       write=partial(perception.set_colors, save=True))
     tuner.setWindowFlag(Qt.WindowType.Window)
     frame = station.camera.latest()
     if frame is not None:
-        tuner.set_frame(frame, detection.calibration())
-
-    def adopt(new_table):
-        detection.config = replace(detection.config, colors=new_table)
-
-    tuner.saved.connect(adopt)
+        tuner.set_frame(frame, station.calibration)
     tuner.show()
     return tuner
 

@@ -3,8 +3,8 @@
 ~25 ms of 1280×720).
 
 Results are published as one immutable ``Overlays`` value that the frame worker reads for its overlays. Blocks
-are smoothed over successive frames (``BlockTracker``), so their outlines and readouts hold still; the tracks
-start afresh with every new calibration.
+come from the station's ``Perception`` (its colour table, smoothed over successive frames so their outlines and
+readouts hold still; the tracks start afresh with every new calibration).
 Exceptions are caught: the message goes into ``Overlays.error`` and the log, and the thread goes on.
 """
 
@@ -13,14 +13,12 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Callable
 from dataclasses import replace
 
 from armlab.errors import ArmLabError
 from armlab.gui.views import Overlays
+from armlab.perception import Perception
 from armlab.vision.apriltags import TagDetector
-from armlab.vision.block_tracker import BlockTracker
-from armlab.vision.blocks import DetectionConfig, detect_blocks
 
 log = logging.getLogger(__name__)
 
@@ -28,25 +26,19 @@ IDLE_POLL_S = 0.01
 
 
 class DetectionLoop:
-    """Detects in a background thread; set ``want_tags``/``want_blocks`` to choose what runs.
+    """Detects in a background thread; set ``want_tags``/``want_blocks`` to choose what runs. Blocks are
+    tracked by ``perception``."""
 
-    ``calibration`` is called for the calibration in force (block positions need it).
-    """
-
-    def __init__(self, camera, calibration: Callable[[], object], max_rate_hz: float = 10.0,
-                 config: DetectionConfig | None = None):
+    def __init__(self, camera, perception: Perception, max_rate_hz: float = 10.0):
         self.camera = camera
-        self.calibration = calibration
+        self.perception = perception
         self.period = 1.0 / max_rate_hz
-        self.config = config or DetectionConfig()
         self.want_tags = False
         self.want_blocks = False
         self._latest = Overlays()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._detector: TagDetector | None = None
-        self._tracker = BlockTracker()
-        self._tracked_under = None
 
     @property
     def latest(self) -> Overlays:
@@ -86,12 +78,9 @@ class DetectionLoop:
 
     def _blocks(self, frame, found: Overlays) -> Overlays:
         try:
-            config, calibration = self.config, self.calibration()
-            if calibration is not self._tracked_under:
-                self._tracker.reset()
-                self._tracked_under = calibration
-            blocks = self._tracker.update(detect_blocks(frame, calibration, config))
-            return replace(found, blocks=blocks, blocks_frame=frame.frame_number, colors=config.colors, error="")
+            tracked = self.perception.track(frame)
+            return replace(found, blocks=tracked.detections, blocks_frame=tracked.frame_number,
+                           colors=tracked.colors, error="")
         except ArmLabError as error:
             return replace(found, blocks=None, error=f"Block detection: {error}")
         except Exception as error:

@@ -82,9 +82,7 @@ class MainWindow(QMainWindow):
 
     def __init__(self, station, start_note: str = ""):
         super().__init__()
-        leave = getattr(station.clock, "leave", None)
-        if leave is not None:
-            leave()  # the GUI thread drives the simulation from its timer; it must not hold simulated time back
+        station.clock.leave()  # the GUI thread drives the simulation from its timer: it must not hold time back
         self.station = station
         self.machine = station.machine
         self.watch = Watch()
@@ -103,7 +101,7 @@ class MainWindow(QMainWindow):
         self.setWindowTitle("ArmLab Station — SIMULATION" if station.simulated else "ArmLab Station")
         self.resize(1750, 1048)
 
-        self.detection = DetectionLoop(station.camera, lambda: station.calibration, config=station.detection_config)
+        self.detection = DetectionLoop(station.camera, station.perception)
         self.worker = FrameWorker(station.camera, lambda: self.detection.latest, lambda: station.calibration)
         self.camera_thread = CameraThread(self.worker)
 
@@ -130,7 +128,7 @@ class MainWindow(QMainWindow):
 
         self._on_status(self.machine.state, self.machine.status)
         note = start_note or ("Running on the simulated workcell" if station.simulated else "Running on hardware")
-        self.say(f"{note}; {station.calibration_note}")
+        self.say(f"{note}; {station.start_note}")
 
     # --- layout ----------------------------------------------------------------------------------------------
 
@@ -483,7 +481,7 @@ class MainWindow(QMainWindow):
     def open_color_tuner(self) -> None:
         from armlab.gui.color_tuner import open_tuner
 
-        self.tuner = open_tuner(self, self.station, self.detection)
+        self.tuner = open_tuner(self, self.station)
         self.tuner.saved.connect(lambda _: self.say("Colour table saved; block detection uses it from now on"))
 
     def _latest_frame(self):

@@ -337,7 +337,7 @@ class DynamixelBus:
     @property
     def simulated(self) -> bool:
         """True when the servos are the virtual chain's (on a simulated clock): there is no cable to check."""
-        return getattr(self.clock, "simulated", False)
+        return self.clock.simulated
 
     @property
     def lost_description(self) -> str:

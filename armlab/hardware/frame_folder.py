@@ -6,7 +6,7 @@ distortion k1 k2 p1 p2 k3, depth scale 0.001 m per unit) and optionally ``joints
 rad and the gripper opening in mm). A folder is saved and read as one unit: written as a new folder that is
 swapped in whole, read from the one folder opened. Loading checks every file before returning — sizes before
 reading, each PNG whole before decoding (``png_check``), every value's type and range — so a bad folder yields
-``BadFileError`` and no frame. Files without ``"format"``/``"version"`` (the bare shape DESIGN.md shows) are
+``BadFileError`` and no frame. Files without ``"format"``/``"version"`` (older files, docs/architecture.md) are
 accepted on load.
 """
 

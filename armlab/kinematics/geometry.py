@@ -108,11 +108,6 @@ class ArmGeometry:
         """World z of the shoulder axis (mm)."""
         return self.base_offset[2] + SHOULDER_HEIGHT
 
-    def within_limits(self, q) -> bool:
-        """True when every joint angle (rad) lies within the URDF limits."""
-        q = np.asarray(q, dtype=float)
-        return bool(np.all(q >= JOINT_LOWER) and np.all(q <= JOINT_UPPER))
-
 
 RX200 = ArmGeometry()
 """The default RX200, base_link on the board at the world origin."""

@@ -1,6 +1,6 @@
 """Pose helpers: ZYZ Euler angles (the handout's convention), roll-pitch-yaw, and the arm's approach angles.
 
-All angles in rad, positions in mm, frames as in DESIGN.md.
+All angles in rad, positions in mm, frames as in docs/architecture.md.
 """
 
 from __future__ import annotations

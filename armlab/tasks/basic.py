@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from armlab.kinematics.geometry import HOME, SLEEP, VELOCITY_LIMIT
@@ -57,5 +59,10 @@ def calibrate_camera(station, method: str = "pnp") -> Routine:
     station.adopt_calibration(cal)
     return (
         f"Calibrated ({cal.method}, tags {list(cal.tags_used)}): reprojection {cal.reprojection_error_px:.2f} px, "
-        f"tag world error {cal.world_error_mm:.2f} mm, grid {cal.grid_rms_px:.2f} px; {cal.depth.describe()}"
+        f"tag world error {cal.world_error_mm:.2f} mm, {_grid_note(cal)}; {cal.depth.describe()}"
     )
+
+
+def _grid_note(cal) -> str:
+    """The held-out grid corners' RMS error, or that there was none to measure it."""
+    return f"grid {cal.grid_rms_px:.2f} px" if math.isfinite(cal.grid_rms_px) else "grid not found"

@@ -1,5 +1,5 @@
 """The competition events: official rules, levels and time limits, each as a step routine ``routine(station,
-level)``, and ``score`` from the simulated world's ground truth (world frame, mm; clock s).
+level)``, and ``score`` from the final objects on the board (``scoring.Piece``; world frame, mm; clock s).
 
 Every event starts with a look; ordered events (stacks and lines in rainbow order) first take pre-stacked
 blocks apart so that every colour is seen, then fill their target slots (``arrange``).
@@ -13,8 +13,6 @@ from dataclasses import dataclass
 from functools import cache
 
 from armlab.errors import ArmLabError, RouteBlockedError, UnreachableError
-from armlab.hardware.sim.props import hand_visit
-from armlab.hardware.sim.world import SimObject, default_dims
 from armlab.kinematics.geometry import HOME
 from armlab.planning import EDGE_MM, GRASP_DEPTH_MM, RELEASE_CLEARANCE_MM, Planner, straight_approach
 from armlab.routines import Routine, Sleep
@@ -31,11 +29,7 @@ tall tower's top from the camera."""
 TOWER_CLEARANCE_MM = 100.0
 """No other block may stand this close to the tower (fingers grasping it would knock the tower)."""
 FEED_SPOTS = ((-150.0, 150.0), (150.0, 150.0), (-200.0, 250.0), (200.0, 250.0))
-"""Where, in simulation, a team member sets down the next block for To the sky (mm)."""
-FEED_HAND_ID = 2000
-"""Object id of the simulated team member's hand (above every block's and pedestal's)."""
-FEED_HAND_HEIGHT_MM = 60.0
-"""How high above the board (mm) that hand hovers while it sets a block down."""
+"""Where a team member sets down the next block for To the sky (mm)."""
 REACHING_IN_MM = 50.0
 """Something seen standing higher than this over the board while To the sky waits for a block is a hand
 setting it down (the blocks fed lie single, 38 mm high); the arm waits for it to go."""
@@ -227,24 +221,15 @@ def _usable(planner: Planner, tower, blocked) -> list:
             and all(math.hypot(b.x - x, b.y - y) > 20 for x, y in blocked)]
 
 
-def _feed(station, planner: Planner, hand: bool = False) -> bool:
-    """Simulation only: like a team member, set a large block down on a free feed spot; False when there is
-    no simulated world to do it in. With ``hand``, a hand reaches in over the spot from the board's nearest
-    edge, the block appears under it while it stays, and it withdraws (``props.HandVisit``); without, the block
-    is there at once."""
-    if station.workcell is None:
-        return False
-    world = station.workcell.world
+def _feed(station, planner: Planner, hand: bool = False) -> None:
+    """Have the next large block set down on a free feed spot: in simulation by the workcell's team member
+    (``feed_block``; with ``hand``, under a hand that reaches in and withdraws), otherwise by asking the user."""
     spot = planner.free_spot("large", FEED_SPOTS)
-    new_id = max((o.id for o in world.objects if not o.scenery), default=0) + 1
-    block = SimObject(new_id, "cube", "red", "large", *spot, 0.0, 0.0, default_dims("cube", "large"))
-    if not hand:
-        world.add(block)
-        return True
-    visit = hand_visit(FEED_HAND_ID, world.board, spot, FEED_HAND_HEIGHT_MM, station.clock.now())
-    world.script(FEED_HAND_ID, visit)
-    world.add_at(block, visit.arrival + visit.stay_s / 2)
-    return True
+    feed_block = getattr(station.workcell, "feed_block", None)
+    if feed_block is None:
+        station.machine.say(f"To the sky: set a large block down at x = {spot[0]:.0f}, y = {spot[1]:.0f} mm")
+    else:
+        feed_block(spot, hand)
 
 
 def _tower_spot(planner: Planner) -> tuple[float, float]:
@@ -298,7 +283,8 @@ def to_the_sky(station, level: int, hand: bool = True) -> Routine:
         if height >= limit:
             return f"tower of {height} blocks, the arm's limit"
         loose = _usable(planner, tower, blocked)
-        if not loose and _feed(station, planner, hand):
+        if not loose:
+            _feed(station, planner, hand)
             loose = yield from _fed_block(station, planner, tower, blocked)
         if not loose:
             return f"tower of {height}: no more blocks"

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from armlab.hardware.sim.world import BOARD_TAGS, BoardSpec
+from armlab.board import DEFAULT_BOARD, in_mount_area
 from armlab.planning import EDGE_MM
 
 RAINBOW = ("red", "orange", "yellow", "green", "blue", "purple")
@@ -58,17 +58,16 @@ SORT_LARGE = ((140.0, -55.0), (200.0, -65.0), (310.0, -70.0), (140.0, -125.0), (
 SORT_SMALL = tuple((-x, y) for x, y in SORT_LARGE)
 
 
-def buffer_spots(board: BoardSpec | None = None, keep_out=()) -> list[tuple[float, float]]:
+def buffer_spots(keep_out=()) -> list[tuple[float, float]]:
     """Spots within reach on the board, off the tags and the arm's mount, away from ``keep_out`` (x, y, r)."""
-    board = board or BoardSpec()
     spots = []
     for radius in (180.0, 240.0, 290.0, 150.0):
         for k in range(-12, 13):
             angle = math.pi / 2 + k * 0.22
             x, y = radius * math.cos(angle), radius * math.sin(angle)
-            if y < BUFFER_MIN_Y or board.in_mount_area(x, y, margin=30.0):
+            if y < BUFFER_MIN_Y or in_mount_area(x, y, margin=30.0):
                 continue
-            if any(math.hypot(x - t.x, y - t.y) < TAG_KEEP_OUT for t in BOARD_TAGS):
+            if any(math.hypot(x - t.x, y - t.y) < TAG_KEEP_OUT for t in DEFAULT_BOARD.tags):
                 continue
             if any(math.hypot(x - kx, y - ky) < kr + 30.0 for kx, ky, kr in keep_out):
                 continue

@@ -3,16 +3,19 @@
 Points follow the W24 rules (``reference/armlab.md`` §5.1) and, for Sort 'n stack, the F24 rules (§5.2):
 per-block points, a time bonus when every block is done within the time limit, stack points (first block 10,
 each further n·10), neatness and distractor bonuses. Autonomous runs use no clicks, so no click deductions.
+The objects scored are any with the attributes of ``Piece``.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
-from armlab.hardware.sim.world import BOARD_TAGS
+from armlab.board import DEFAULT_BOARD
 from armlab.tasks.layouts import RAINBOW
 
 ON_TOP_MM = 2.0
@@ -21,6 +24,46 @@ LINE_LENGTH_MM = 300.0
 TAG_RADIUS_MM = 30.0
 RECTANGLE_MM = 10.0
 """How far off the piece below (mm) a piece of an arch and semicircle stack may stand."""
+
+
+class Piece(Protocol):
+    """What scoring reads of an object on the board (read-only; the simulated world's objects have it): id,
+    kind ("cube", "arch", "semicircle", "cylinder", "triangle", …), colour, size ("large" or "small"), the
+    centre of its bottom face (x, y, z world mm), ``dims`` (dx, dy, h mm), whether it stands ``upright``, and
+    its lowest and highest world z (``bottom``, ``top`` mm)."""
+
+    @property
+    def id(self) -> int: ...
+
+    @property
+    def kind(self) -> str: ...
+
+    @property
+    def color(self) -> str: ...
+
+    @property
+    def size(self) -> str: ...
+
+    @property
+    def x(self) -> float: ...
+
+    @property
+    def y(self) -> float: ...
+
+    @property
+    def z(self) -> float: ...
+
+    @property
+    def dims(self) -> tuple[float, float, float]: ...
+
+    @property
+    def upright(self) -> bool: ...
+
+    @property
+    def bottom(self) -> float: ...
+
+    @property
+    def top(self) -> float: ...
 
 
 @dataclass(frozen=True)
@@ -36,11 +79,11 @@ class Score:
         return self.points >= self.max_points
 
 
-def _cubes(objects, size=None):
+def _cubes(objects: Sequence[Piece], size=None):
     return [o for o in objects if o.kind == "cube" and o.upright and (size is None or o.size == size)]
 
 
-def columns(objects) -> list[list]:
+def columns(objects: Sequence[Piece]) -> list[list[Piece]]:
     """Upright blocks grouped into columns, each bottom-up (a block on another within its footprint)."""
     cubes = sorted(_cubes(objects), key=lambda o: o.z)
     result: list[list] = []
@@ -75,7 +118,7 @@ def _time_bonus(done: bool, elapsed_s: float, limit_s: float, bonus: int) -> int
     return bonus if done and elapsed_s <= limit_s else 0
 
 
-def pick_n_sort(objects, level: int, elapsed_s: float, limit_s: float) -> Score:
+def pick_n_sort(objects: Sequence[Piece], level: int, elapsed_s: float, limit_s: float) -> Score:
     """+30 per block in the negative half-plane on its side (small x < 0, large x > 0); +10·level in time."""
     cubes = _cubes(objects)
     good = [o for o in cubes if o.y < 0 and (o.x < 0) == (o.size == "small")]
@@ -85,7 +128,8 @@ def pick_n_sort(objects, level: int, elapsed_s: float, limit_s: float) -> Score:
     return Score(points, 30 * len(all_cubes) + 10 * level, (f"{len(good)}/{len(all_cubes)} sorted",))
 
 
-def sort_n_stack(objects, level: int, elapsed_s: float, limit_s: float, distractors_touched: bool) -> Score:
+def sort_n_stack(objects: Sequence[Piece], level: int, elapsed_s: float, limit_s: float,
+                 distractors_touched: bool) -> Score:
     """As Pick 'n sort; at L2/L3 each size must stand in one stack in rainbow order (red at the bottom);
     +90 at L3 when the distractors were not touched."""
     all_cubes = [o for o in objects if o.kind == "cube"]
@@ -105,13 +149,13 @@ def sort_n_stack(objects, level: int, elapsed_s: float, limit_s: float, distract
                  (f"{len(good)}/{len(all_cubes)} sorted", f"distractor bonus {bonus}"))
 
 
-def pick_n_stack(objects, level: int, elapsed_s: float, limit_s: float) -> Score:
+def pick_n_stack(objects: Sequence[Piece], level: int, elapsed_s: float, limit_s: float) -> Score:
     """+40 per block in a stack three high standing on an AprilTag; +20·level in time."""
     all_cubes = [o for o in objects if o.kind == "cube"]
     good = 0
     for column in columns(objects):
         base = column[0]
-        on_tag = any(math.hypot(base.x - t.x, base.y - t.y) < TAG_RADIUS_MM for t in BOARD_TAGS)
+        on_tag = any(math.hypot(base.x - t.x, base.y - t.y) < TAG_RADIUS_MM for t in DEFAULT_BOARD.tags)
         if on_tag and len(column) >= 3:
             good += len(column)
     done = good == len(all_cubes)
@@ -147,7 +191,7 @@ def _line_score(blocks, total: int) -> tuple[int, int, str]:
     return points, n_max, f"line of {len(blocks)}: {'neat' if neat else 'not neat'}, {length:.0f} mm"
 
 
-def line_em_up(objects, level: int, distractors_touched: bool) -> Score:
+def line_em_up(objects: Sequence[Piece], level: int, distractors_touched: bool) -> Score:
     """+30 per block in place and order (+10 if lined up but off), +20 per neat line, +100 at L3 with
     distractors left alone; L2/L3 need separate large and small lines."""
     points, max_points, details = 0, 100 if level == 3 else 0, []
@@ -163,7 +207,7 @@ def line_em_up(objects, level: int, distractors_touched: bool) -> Score:
     return Score(points, max_points, tuple(details))
 
 
-def rectangle_height(objects) -> int:
+def rectangle_height(objects: Sequence[Piece]) -> int:
     """Pieces, from the board up, of the tallest arch and semicircle stack in order: a semicircle, an arch
     over it (seated on the same surface within ``ON_TOP_MM``, centred within ``RECTANGLE_MM``), the next
     semicircle on the arch, …, colours in rainbow order."""
@@ -184,7 +228,7 @@ def rectangle_height(objects) -> int:
     return best
 
 
-def stack_em_high(objects, level: int) -> Score:
+def stack_em_high(objects: Sequence[Piece], level: int) -> Score:
     """Per stack of one size in rainbow order from red: 10 + 20 + … per block, +40 when all six stand;
     L3 also gives +100 when the three semicircles and three arches stand as one rectangle in rainbow order."""
     sizes = ("large",) if level == 1 else ("large", "small") if level == 2 else ("small",)
@@ -207,7 +251,7 @@ def stack_em_high(objects, level: int) -> Score:
     return Score(points, max_points, tuple(details))
 
 
-def to_the_sky(objects, limit_blocks: int) -> Score:
+def to_the_sky(objects: Sequence[Piece], limit_blocks: int) -> Score:
     """First block 10, each additional n·10, for the tallest column; the maximum is the arm's kinematic limit."""
     best = max((len(c) for c in columns(objects)), default=0)
     return Score(stack_points(best), stack_points(limit_blocks), (f"tower of {best} (limit {limit_blocks})",))

@@ -104,20 +104,6 @@ def _waypoint(entry, number: int) -> Waypoint:
                     choice(entry["gripper"], GRIPPER_STATES, f"{what} gripper"))
 
 
-def drag_joint(workcell, joint: int, angle: float) -> None:
-    """Simulation only: turn joint ``joint`` (0 waist … 4 wrist_rotate) of the limp arm by hand so that it
-    reads ``angle`` rad (torque must be off)."""
-    from armlab.hardware.sim.workcell import ARM_SERVO_IDS
-
-    workcell.chain.servo(ARM_SERVO_IDS[joint]).move_by_hand(float(angle))
-
-
-def guide_by_hand(workcell, q) -> None:
-    """Simulation only: put the limp arm at joint angles ``q`` (rad) as a hand would (torque must be off)."""
-    for joint, angle in enumerate(q):
-        drag_joint(workcell, joint, angle)
-
-
 def start_teaching(station) -> Routine:
     """Torque off so the arm can be guided by hand (support it first)."""
     yield from torque(station, False)

@@ -1,8 +1,8 @@
 """Scoring block detections against a known world (simulation ground truth; world frame, mm, deg).
 
 The truth a camera overhead can give is each column's top: a cube nothing rests on, with its stack level
-(objects under it). Objects are duck-typed like ``hardware.sim.world.SimObject`` (kind, color, size, x, y,
-yaw, top, bottom, footprint).
+(objects under it). Objects are duck-typed like ``tasks.scoring.Piece`` (kind, color, size, x, y, yaw,
+top, bottom, footprint).
 """
 
 from __future__ import annotations

@@ -171,7 +171,7 @@ class Detections:
     distractors: tuple[Distractor, ...] = ()
 
     def to_dict(self) -> dict:
-        """The document ``armlab detect`` prints (DESIGN.md, "Shared formats")."""
+        """The document ``armlab detect`` prints (docs/architecture.md, "Shared file formats")."""
         return {"blocks": [b.to_dict() for b in self.blocks],
                 "distractors": [d.to_dict() for d in self.distractors]}
 

@@ -6,8 +6,6 @@ space keeps both sets of ranges, so either can be tuned and saved.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import cv2
 import numpy as np
 
@@ -16,7 +14,7 @@ from armlab.vision.block_drawing import draw_detections
 from armlab.vision.blocks import DetectionConfig, Detections, detect_blocks
 from armlab.vision.calibration import Calibration
 from armlab.vision.color_balance import frame_balance
-from armlab.vision.colors import ColorTable, save_colors
+from armlab.vision.colors import ColorTable
 
 MASK_TINT = np.array([255, 0, 255], np.float32)
 """BGR of the highlight laid over the pixels in range."""
@@ -84,10 +82,6 @@ class ColorTuningModel:
         if self.calibration is not None:
             image = draw_detections(image, self.detections(), self.calibration, self.table)
         return np.ascontiguousarray(image)
-
-    def save(self, path: str | Path) -> None:
-        """Write the table atomically."""
-        save_colors(path, self.table)
 
 
 def mask_share(mask: np.ndarray) -> float:

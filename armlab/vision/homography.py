@@ -36,10 +36,6 @@ class BirdsEyeView:
         """Undistorted camera pixels (N×2) of bird's-eye pixels (N×2)."""
         return _apply(np.linalg.inv(self.H), pixels)
 
-    def image_to_view(self, pixels) -> np.ndarray:
-        """Bird's-eye pixels (N×2) of undistorted camera pixels (N×2)."""
-        return _apply(self.H, pixels)
-
 
 def _apply(H: np.ndarray, pixels) -> np.ndarray:
     pts = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)

@@ -175,11 +175,6 @@ def arm_depth(cal: Calibration, joints, gripper_mm: float | None, margin_mm: flo
     return depth
 
 
-def arm_mask(cal: Calibration, joints, gripper_mm: float | None, margin_mm: float) -> np.ndarray:
-    """Pixels the arm covers at ``joints`` (5, rad), every solid grown by ``margin_mm`` (uint8 255/0)."""
-    return np.where(np.isfinite(arm_depth(cal, joints, gripper_mm, margin_mm)), 255, 0).astype(np.uint8)
-
-
 _last_region: tuple = (None, None, None, None)
 
 

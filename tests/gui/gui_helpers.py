@@ -1,7 +1,5 @@
 """Helpers for the GUI tests: pressing buttons, waiting for the status line, reading the virtual servos."""
 
-from pathlib import Path
-
 import numpy as np
 from PyQt6.QtCore import Qt
 
@@ -9,7 +7,6 @@ from armlab.kinematics.geometry import HOME
 from armlab.kinematics.transforms import invert
 from armlab.vision.calibration import project_world
 
-SCREENSHOTS = Path(__file__).resolve().parents[2] / "artifacts" / "screenshots"
 TORQUE_ENABLE = 64
 
 

@@ -5,10 +5,11 @@ import dataclasses
 
 import numpy as np
 import pytest
-from gui_helpers import SCREENSHOTS, calibrate, initialize, press, torques, true_pixel, wait_idle, wait_status
+from gui_helpers import calibrate, initialize, press, torques, true_pixel, wait_idle, wait_status
 from PyQt6.QtCore import QPoint, Qt
 
 from armlab.kinematics.geometry import SLEEP
+from armlab.vision.colors import load_colors
 
 
 def test_arm_buttons_move_the_arm_and_switch_the_torque(qtbot, window):
@@ -89,7 +90,8 @@ def test_camera_buttons_write_their_files(qtbot, window):
 
     press(qtbot, window, "Record camera session")
     wait_status(qtbot, window, "Recording the camera session")
-    qtbot.wait(1000)
+    qtbot.waitUntil(lambda: window.worker._recorder is not None and window.worker._recorder.frames_written >= 5,
+                    timeout=30000)  # however slow the computer
     press(qtbot, window, "Record camera session")
     status = wait_status(qtbot, window, "Camera session saved")
     recordings = list((station.data_dir / "recordings").glob("*.db3"))
@@ -108,12 +110,11 @@ def test_detect_blocks_lists_the_blocks_of_the_scene(qtbot, window):
         assert cube.color in status
 
 
-def test_plots_follow_the_arm_and_export_png_and_csv(qtbot, window):
+def test_plots_follow_the_arm_and_export_png_and_csv(qtbot, window, tmp_path):
     initialize(qtbot, window)
     window.tabs.setCurrentIndex(1)
     qtbot.wait(300)
-    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
-    assert window.grab().save(str(SCREENSHOTS / "window-plots.png"), "PNG", 80)
+    assert window.grab().save(str(tmp_path / "window-plots.png"), "PNG", 80)
     press(qtbot, window, "Export plots (PNG + CSV)")
     wait_status(qtbot, window, "Plots exported")
     folder = window.station.data_dir / "plots"
@@ -172,7 +173,12 @@ def test_event_buttons_start_their_event_at_the_chosen_level(qtbot, window):
     assert window.machine.state == "line_em_up" and "level 3" in window.status_label.text()
 
 
-def test_colour_tuner_opens_on_the_latest_frame(qtbot, window):
+def test_colour_tuner_opens_on_the_latest_frame_and_saves_through_the_station(qtbot, window):
     press(qtbot, window, "Colour tuner")
     assert window.tuner is not None and window.tuner.isVisible()
+    window.tuner.space.setCurrentText("YCrCb")
+    window.tuner.save_button.click()
+    perception = window.station.perception
+    assert perception.colors.space == "YCrCb" and load_colors(perception.colors_path) == perception.colors
+    wait_status(qtbot, window, "Colour table saved")
     window.tuner.close()

@@ -123,18 +123,21 @@ def test_direct_control_sends_only_the_newest_slider_target():
     assert len(control.sent) == 2 and control.sent[1][0][0] == 0.3
 
 
-def test_the_detection_thread_says_what_block_detection_needs(scene):
+def test_the_detection_thread_says_what_block_detection_needs(scene, tmp_path):
     from armlab.gui.detection import DetectionLoop
+    from armlab.perception import COLORS_FILE, Perception
 
     frame, _, cal = scene
-    loop = DetectionLoop(camera=None, calibration=lambda: None)
+    perception = Perception(lambda: None, tmp_path / COLORS_FILE)
+    loop = DetectionLoop(camera=None, perception=perception)
     loop.want_blocks = loop.want_tags = True
     found = loop.detect_now(frame)
     assert found.blocks is None and "calibrate first" in found.error
     assert sorted(t.id for t in found.tags) == [1, 2, 3, 4] and found.tags_frame == frame.frame_number
-    loop.calibration = lambda: cal
+    perception.calibration = lambda: cal
     found = loop.detect_now(frame)
-    assert found.blocks is not None and found.error == "" and found.colors is loop.config.colors
+    assert found.blocks is not None and found.error == "" and found.colors is perception.colors
+    assert found.blocks is perception.latest().detections and found.blocks_frame == frame.frame_number
 
 
 def test_the_birdseye_maps_match_the_exact_homography_and_lens_model(scene):

@@ -4,11 +4,11 @@ import dynamixel_sdk as sdk
 import pytest
 from conftest import LATENCY_MS
 
-from armlab.clock import WallClock
 from armlab.hardware.arm import SERVO_NAMES
 from armlab.hardware.control_table import XL430_W250, XM430_W350
 from armlab.hardware.dynamixel import DynamixelBus, PortLostError, ServoError
 from armlab.hardware.sim.servos import RX200_MODELS, rx200_chain
+from armlab.sim_clock import SimClock
 
 
 @pytest.fixture
@@ -123,10 +123,24 @@ def test_lost_port_is_reported_and_reconnect_reopens_it(bus, chain):
     assert bus.ping(2).model == XM430_W350
 
 
-def test_on_real_hardware_the_messages_say_what_to_check():
-    """The same faults on a real-time bus (here the virtual chain on the wall clock, as on a U2D2) name the
-    cables to check; in simulation (above) they say it is the simulation."""
-    clock = WallClock()
+class HardwareLikeClock(SimClock):
+    """Simulated time that says it is real time, as the clock of a bus on a U2D2 does: the bus words its
+    messages for real cables, while the timeouts still run in simulated time (no outcome depends on load)."""
+
+    simulated = False
+
+
+@pytest.fixture
+def hardware_like_clock():
+    clock = HardwareLikeClock()
+    yield clock
+    clock.close()
+
+
+def test_on_real_hardware_the_messages_say_what_to_check(hardware_like_clock):
+    """The same faults on a real-time bus name the cables to check; in simulation (below) they say it is the
+    simulation."""
+    clock = hardware_like_clock
     with rx200_chain(clock) as chain, DynamixelBus(chain.port_name, names=SERVO_NAMES, clock=clock) as bus:
         chain.servo(5).set_responsive(False)
         with pytest.raises(ServoError, match=r"servo 5 \(wrist_angle\): ping failed .*check the servo's power and "

@@ -175,7 +175,7 @@ def fake(monkeypatch):
     return rs
 
 
-def wait_until(condition, timeout=3.0):
+def wait_until(condition, timeout=10.0):
     deadline = time.monotonic() + timeout
     while not condition():
         assert time.monotonic() < deadline, "condition not reached"

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from armlab.hardware.arm import RX200
-from armlab.hardware.sim.workcell import ARM_SERVO_IDS, Workcell
+from armlab.hardware.sim.workcell import Workcell
 from armlab.hardware.sim.world import ELEVATED_TAG_SPOTS, ArmImperfections, SimObject, default_dims
 from armlab.kinematics.grasp import plan_grasp
 from armlab.sim_clock import SimClock
@@ -24,8 +24,7 @@ def test_arm_state_reads_the_servos_and_applies_the_imperfections():
     target = np.array([0.3, 0.2, -0.1, 0.4, 0.0])
     cells = [Workcell(imperfections=ArmImperfections.ideal()), Workcell(seed=3)]
     for cell in cells:
-        for servo_id, angle in zip(ARM_SERVO_IDS, target, strict=True):
-            cell.chain.servo(servo_id).move_by_hand(angle)
+        cell.guide_by_hand(target)
     (ideal, opening), (realistic, _) = (cell.arm_state() for cell in cells)
     assert ideal == pytest.approx(target, abs=2e-3)
     assert 30.0 < opening < 74.0

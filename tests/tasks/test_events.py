@@ -9,7 +9,7 @@ import json
 import pytest
 
 from armlab.app import main
-from armlab.tasks.event_command import run_event
+from armlab.event_command import run_event
 from armlab.tasks.events import EVENTS
 
 CASES = [(name, max(event.levels)) for name, event in EVENTS.items()]

@@ -9,7 +9,7 @@ import pytest
 from armlab.errors import BadFileError
 from armlab.hardware.sim.world import SimObject, default_dims
 from armlab.kinematics.grasp import plan_grasp
-from armlab.tasks.teach import Teacher, Waypoint, guide_by_hand, load_waypoints, repeat, start_teaching
+from armlab.tasks.teach import Teacher, Waypoint, load_waypoints, repeat, start_teaching
 
 A, B, VIA = (-100.0, 225.0), (100.0, 225.0), (250.0, 75.0)
 GRASP_Z, RELEASE_Z, ABOVE_Z = 24.0, 28.0, 100.0
@@ -67,7 +67,7 @@ def test_the_swap_taught_once_repeats_ten_times(make_station, run, tmp_path):
     assert "Torque off" in run(station, "teach", start_teaching(station))
     teacher = Teacher()
     for q, gripper in _carry(A, VIA) + _carry(B, A) + _carry(VIA, B):
-        guide_by_hand(station.workcell, q)
+        station.workcell.guide_by_hand(q)
         station.arm.next_state(2.0)
         station.arm.next_state(2.0)
         teacher.gripper = gripper

@@ -1,4 +1,4 @@
-"""``armlab detect`` on saved frame folders: the DESIGN.md document, with and without a calibration file."""
+"""``armlab detect`` on saved frame folders: the docs/architecture.md document, with and without a calibration file."""
 
 import json
 

@@ -19,8 +19,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from armlab.clock import Clock
+from armlab.hardware.sim.props import hand_visit
 from armlab.hardware.sim.servos import rx200_chain
-from armlab.hardware.sim.world import BOARD_TAGS, ArmImperfections, SimObject, World, elevated_tags
+from armlab.hardware.sim.world import BOARD_TAGS, ArmImperfections, SimObject, World, default_dims, elevated_tags
 from armlab.kinematics.gripper import opening_from_angle
 from armlab.sim_clock import SimClock
 
@@ -31,6 +32,10 @@ ARM_SERVO_IDS = (1, 2, 4, 5, 6)
 GRIPPER_SERVO_ID = 7
 PHYSICS_PERIOD_S = 0.01
 """Virtual seconds between physics steps (100 Hz)."""
+FEED_HAND_ID = 2000
+"""Object id of the simulated team member's hand that sets fed blocks down (above every block's and pedestal's)."""
+FEED_HAND_HEIGHT_MM = 60.0
+"""How high above the board (mm) that hand hovers while it sets a block down."""
 
 
 class Workcell:
@@ -82,6 +87,29 @@ class Workcell:
         """(true joint angles, rad, as the world sees the arm; finger opening, mm) for drawing the arm."""
         q, gripper = self.encoder_joints()
         return self.world.true_joints(q), opening_from_angle(gripper)
+
+    def feed_block(self, spot, hand: bool = False) -> None:
+        """Set a large red block down at ``spot`` (x, y world mm) as a team member would: at once, or with
+        ``hand`` under a hand that reaches in over the spot from the board's nearest edge, the block appearing
+        while it stays, before it withdraws (``props.HandVisit``, from the clock's present time)."""
+        new_id = max((o.id for o in self.world.objects if not o.scenery), default=0) + 1
+        block = SimObject(new_id, "cube", "red", "large", *spot, 0.0, 0.0, default_dims("cube", "large"))
+        if not hand:
+            self.world.add(block)
+            return
+        visit = hand_visit(FEED_HAND_ID, self.world.board, spot, FEED_HAND_HEIGHT_MM, self.clock.now())
+        self.world.script(FEED_HAND_ID, visit)
+        self.world.add_at(block, visit.arrival + visit.stay_s / 2)
+
+    def move_joint_by_hand(self, joint: int, angle: float) -> None:
+        """Turn joint ``joint`` (0 waist … 4 wrist_rotate) of the limp arm by hand so that it reads ``angle``
+        rad (torque must be off)."""
+        self._arm[joint].move_by_hand(float(angle))
+
+    def guide_by_hand(self, q) -> None:
+        """Put the limp arm at joint angles ``q`` (rad, waist … wrist_rotate) as a hand would (torque off)."""
+        for joint, angle in enumerate(q):
+            self.move_joint_by_hand(joint, angle)
 
     def start(self) -> Workcell:
         """Open the servo port and start the physics thread (no-op when running)."""

@@ -1,6 +1,6 @@
 """The simulated workcell's world: board, AprilTags, blocks and their simple physics (world frame, mm, rad).
 
-World frame as in DESIGN.md: origin on the board surface at the waist axis, +x right, +y forward, +z up.
+World frame as in docs/architecture.md: origin on the board surface at the waist axis, +x right, +y forward, +z up.
 
 **Objects.** A ``SimObject`` is placed by the pose ``T_world_object = Trans(x, y, z) · Rz(yaw) · Rx(tilt)``; its
 own frame has its origin at the centre of its bottom face and its body between local z = 0 and z = dims[2].
@@ -67,7 +67,7 @@ from functools import cached_property
 
 import numpy as np
 
-from armlab.board import DEFAULT_BOARD, TagSpec
+from armlab.board import DEFAULT_BOARD, MOUNT_X_MM, MOUNT_Y_MM, TagSpec, in_mount_area
 from armlab.kinematics.fk import fk_pox, joint_frames
 from armlab.kinematics.geometry import RX200, ArmGeometry
 from armlab.kinematics.gripper import angle_from_opening, opening_from_angle
@@ -317,8 +317,8 @@ class BoardSpec:
     line_bgr: tuple[int, int, int] = (45, 45, 45)
     board_bgr: tuple[int, int, int] = (120, 129, 125)
     """The lab's mid-grey board as real stations' cameras see it."""
-    mount_x: tuple[float, float] = (-75.0, 75.0)
-    mount_y: tuple[float, float] = (-200.0, 75.0)
+    mount_x: tuple[float, float] = MOUNT_X_MM
+    mount_y: tuple[float, float] = MOUNT_Y_MM
     mount_bgr: tuple[int, int, int] = (40, 40, 40)
 
     def vertical_lines(self) -> tuple[float, ...]:
@@ -333,10 +333,7 @@ class BoardSpec:
 
     def in_mount_area(self, x: float, y: float, margin: float = 0.0) -> bool:
         """True when (x, y) mm lies within ``margin`` mm of the mount area."""
-        return (
-            self.mount_x[0] - margin <= x <= self.mount_x[1] + margin
-            and self.mount_y[0] - margin <= y <= self.mount_y[1] + margin
-        )
+        return in_mount_area(x, y, margin, self.mount_x, self.mount_y)
 
 
 @dataclass(frozen=True)
