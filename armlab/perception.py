@@ -46,7 +46,7 @@ class Perception:
         self.calibration = calibration
         self.colors_path = Path(colors_path)
         self.config = DetectionConfig(board=board)
-        self.colors_note = "shipped colour table"
+        self.colors_note = "using the shipped colour table"
         self._tracker = BlockTracker()
         self._tracked_under: Calibration | None = None
         self._latest: Tracked | None = None
