@@ -1,10 +1,11 @@
 """IK benchmark: the analytic IK against modern_robotics.IKinSpace called as Interbotix calls it.
 
 Both solve the same 10,000 random reachable targets (tip poses of random joint configurations within the
-limits with the tip, elbow and wrist above the board). IKinSpace gets Interbotix's M and Slist (metres,
-base_link frame), guesses all-zero, then waist −120° and +120°, eomg = ev = 0.001, and a result counts when it
-converges and lies within the joint limits after Interbotix's angle wrapping. Prints µs per solve, success
-rate and the speed ratio; exits 1 if the analytic IK is not at least 100× faster with 100% success.
+limits with the tip, elbow and wrist above the board and the arm clear of its own base and shoulder).
+IKinSpace gets Interbotix's M and Slist (metres, base_link frame), guesses all-zero, then waist −120° and
++120°, eomg = ev = 0.001, and a result counts when it converges and lies within the joint limits after
+Interbotix's angle wrapping. Prints µs per solve, success rate and the speed ratio; exits 1 if the analytic IK
+is not at least 100× faster with 100% success.
 
 usage: python benchmarks/ik.py [--targets N] [--seed S]
 """
@@ -20,6 +21,7 @@ import modern_robotics as mr
 import numpy as np
 
 from armlab.kinematics import RX200, fk_pox, joint_frames, solve_ik
+from armlab.kinematics.collision import self_collision
 from armlab.kinematics.geometry import JOINT_LOWER, JOINT_UPPER
 from armlab.kinematics.pose import approach_angles
 from armlab.kinematics.transforms import invert
@@ -40,13 +42,14 @@ TARGET_SPEEDUP = 100.0
 
 
 def reachable_targets(count: int, seed: int) -> list[np.ndarray]:
-    """Joint configurations within the limits whose tip, elbow and wrist are above the board."""
+    """Joint configurations within the limits whose tip, elbow and wrist are above the board and which keep the
+    arm clear of itself (``self_collision``): the poses the arm may take."""
     rng = np.random.default_rng(seed)
     configs = []
     while len(configs) < count:
         q = rng.uniform(JOINT_LOWER, JOINT_UPPER)
         frames = joint_frames(q)
-        if min(frames[2][2, 3], frames[3][2, 3], frames[5][2, 3]) >= 0.0:
+        if min(frames[2][2, 3], frames[3][2, 3], frames[5][2, 3]) >= 0.0 and self_collision(q) is None:
             configs.append(q)
     return configs
 
