@@ -43,9 +43,12 @@ def read_json(path: str | os.PathLike, limit_bytes: int, what: str, dir_fd: int 
     return parse_json(read_limited(path, limit_bytes, what, dir_fd))
 
 
-def parse_json(data: bytes):
-    """A JSON document from bytes (UTF-8, -16 or -32), every number finite; ValueError when malformed."""
+def parse_json(data: bytes, finite: bool = True):
+    """A JSON document from bytes (UTF-8, -16 or -32), every number finite (or, without ``finite``, NaN and
+    infinities let through for the caller's own checks to name); ValueError when malformed or nested too deep."""
     try:
+        if not finite:
+            return json.loads(data)
         return json.loads(data, parse_constant=_refuse_constant, parse_float=_finite_float)
     except RecursionError:
         raise ValueError("JSON nested too deeply") from None

@@ -12,7 +12,6 @@ distortion to the raw pixel where the depth is read.
 from __future__ import annotations
 
 import datetime as dt
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,7 +22,7 @@ from armlab import json_values
 from armlab.board import DEFAULT_BOARD, BoardLayout
 from armlab.camera_intrinsics import MAX_IMAGE_SIDE, check_intrinsics
 from armlab.errors import BadFileError, CalibrationError
-from armlab.file_reading import MB, read_limited
+from armlab.file_reading import MB, parse_json, read_limited
 from armlab.files import write_json_atomic
 from armlab.json_output import finite_or_none
 from armlab.kinematics.transforms import invert
@@ -371,14 +370,6 @@ def calibration_from_dict(doc: dict) -> Calibration:
     )
 
 
-def _parse_json(data: bytes):
-    """The JSON document in ``data``; NaN and infinities are let through for the record's checks to name."""
-    try:
-        return json.loads(data)
-    except RecursionError:
-        raise ValueError("its JSON is nested too deeply") from None
-
-
 def save_calibration(path: str | Path, cal: Calibration) -> None:
     """Save a calibration record atomically as strict JSON (ArmLabError, nothing written, if a number is not
     finite)."""
@@ -389,7 +380,8 @@ def load_calibration(path: str | Path) -> Calibration:
     """Load a calibration record; a missing, unreadable or invalid file raises BadFileError naming it."""
     path = Path(path)
     try:
-        return calibration_from_dict(_parse_json(read_limited(path, MAX_RECORD_BYTES, "calibration file")))
+        return calibration_from_dict(parse_json(read_limited(path, MAX_RECORD_BYTES, "calibration file"),
+                                                     finite=False))
     except FileNotFoundError as error:
         raise BadFileError(f"calibration file {path} does not exist; calibrate first") from error
     except (OSError, ValueError) as error:
