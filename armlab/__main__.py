@@ -1,5 +1,5 @@
 """``python -m armlab`` is the ``armlab`` command."""
 
-from armlab.app import main
+from armlab.cli.main import main
 
 raise SystemExit(main())

@@ -19,7 +19,7 @@ import subprocess
 import sys
 import time
 
-from armlab.event_command import run_event
+from armlab.cli.event import run_event
 from armlab.tasks.events import EVENTS, tower_limit
 
 TARGET_S = {("pick_n_sort", 3): 90.0}

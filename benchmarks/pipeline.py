@@ -39,7 +39,7 @@ from armlab.hardware.camera import Camera, Frame  # noqa: E402
 from armlab.hardware.sim.render import Renderer, lab_camera  # noqa: E402
 from armlab.hardware.sim.scenes import make_scene  # noqa: E402
 from armlab.hardware.sim.world import BOARD_TAGS, World  # noqa: E402
-from armlab.station import build_simulated_station  # noqa: E402
+from armlab.station.station import build_simulated_station  # noqa: E402
 from armlab.vision.apriltags import TagDetector  # noqa: E402
 from armlab.vision.blocks import detect_blocks  # noqa: E402
 from armlab.vision.calibration import calibrate  # noqa: E402

@@ -7,7 +7,7 @@ import pytest
 
 from armlab.board import DEFAULT_BOARD, board_names, board_to_dict, load_board
 from armlab.errors import BadFileError
-from armlab.station import choose_board
+from armlab.station.station import choose_board
 
 
 def test_the_lab_board_is_the_default_and_loads_by_name():

@@ -8,9 +8,9 @@ import shutil
 
 import pytest
 
-from armlab.app import main
-from armlab.argument_parser import USAGE_ERROR
 from armlab.board import BOARDS_DIR
+from armlab.cli.arguments import USAGE_ERROR
+from armlab.cli.main import main
 from armlab.errors import ArmLabError
 from armlab.hardware.frame_folder import load_frame, save_frame
 from armlab.hardware.sim.frames import simulated_frame

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from armlab.app import main
+from armlab.cli.main import main
 from armlab.kinematics import fk_pox
 
 

@@ -10,8 +10,8 @@ import pytest
 import armlab
 
 PACKAGE = Path(armlab.__file__).parent
-BELOW_SIM_AND_GUI = ("tasks", "planning.py", "routes.py", "motion.py", "correction.py", "perception.py", "vision",
-                     "kinematics")
+BELOW_SIM_AND_GUI = ("tasks", "planning", "station/perception.py", "station/routines.py", "station/statemachine.py",
+                     "station/arm_control.py", "vision", "kinematics")
 SIM_AND_GUI = ("armlab.hardware.sim", "armlab.gui")
 BELOW_TASKS = ("hardware", "vision", "kinematics")
 TASKS_AND_PLANNER = ("armlab.tasks", "armlab.planning")

@@ -180,8 +180,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--calibration", help="calibration record (default: calibrate from the frame's tags)")
     parser.add_argument("--colors", default=str(DEFAULT_COLORS_PATH), help="colour file to edit and save")
     args = parser.parse_args(argv)
+    from armlab.cli.detect import calibration_for
     from armlab.hardware.frame_folder import load_frame
-    from armlab.vision.detect_command import calibration_for
 
     app = QApplication.instance() or QApplication(sys.argv[:1])
     try:

@@ -17,7 +17,7 @@ from dataclasses import replace
 
 from armlab.errors import ArmLabError
 from armlab.gui.views import Overlays
-from armlab.perception import Perception
+from armlab.station.perception import Perception
 from armlab.vision.apriltags import TagDetector
 
 log = logging.getLogger(__name__)

@@ -335,7 +335,7 @@ def run_label(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from armlab.gui.label_command import add_arguments
+    from armlab.cli.label import add_arguments
 
     parser = argparse.ArgumentParser(prog="python -m armlab.gui.label_tool", description=__doc__.splitlines()[0])
     add_arguments(parser)

@@ -42,12 +42,12 @@ from armlab.gui.plots import History, PlotPanel
 from armlab.gui.video_view import VideoView
 from armlab.gui.views import VIEWS
 from armlab.hardware.frame_folder import save_frame
-from armlab.statemachine import State
+from armlab.station.statemachine import State
 from armlab.tasks import click, teach
 from armlab.tasks.basic import calibrate_camera, go_to_sleep, initialize
 from armlab.tasks.events import EVENTS
 
-log = logging.getLogger("armlab.station")
+log = logging.getLogger("armlab.station.station")
 
 EVENT_BUTTONS = (
     ("Pick 'n sort", "pick_n_sort"),

@@ -74,7 +74,7 @@ def build_station(plan: Plan, data_dir: Path, scene: str, seed: int, board: str 
     """The Station the plan asks for, on the board ``board`` names (or the one the data folder remembers); a
     simulated one's camera renders cleanly with ``ideal_camera`` and its clock runs ``pace`` simulated seconds per
     real second."""
-    from armlab.station import build_hardware_station, build_simulated_station, choose_board
+    from armlab.station.station import build_hardware_station, build_simulated_station, choose_board
 
     layout, note = choose_board(data_dir, board)
     log.info("%s", note)

@@ -11,9 +11,9 @@ from __future__ import annotations
 import math
 
 from armlab.errors import ArmLabError
-from armlab.motion import set_gripper
-from armlab.planning import EDGE_MM, Planner
-from armlab.routines import Routine
+from armlab.planning.motion import set_gripper
+from armlab.planning.planner import EDGE_MM, Planner
+from armlab.station.routines import Routine
 from armlab.tasks.layouts import Slot
 from armlab.vision.blocks import Block
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from armlab.kinematics.geometry import HOME, SLEEP, VELOCITY_LIMIT
-from armlab.routines import Routine, Until, move_joints
+from armlab.station.routines import Routine, Until, move_joints
 from armlab.vision.calibration import calibrate
 
 SAFE_SPEED = 0.8

@@ -4,8 +4,8 @@ board or on top of whatever stands there."""
 
 from __future__ import annotations
 
-from armlab.planning import Planner
-from armlab.routines import Routine
+from armlab.planning.planner import Planner
+from armlab.station.routines import Routine
 
 CLICK_RADIUS_MM = 30.0
 """How far from the click a block's centre may be."""

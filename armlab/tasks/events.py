@@ -14,8 +14,8 @@ from functools import cache
 
 from armlab.errors import ArmLabError, RouteBlockedError, UnreachableError
 from armlab.kinematics.geometry import HOME
-from armlab.planning import EDGE_MM, GRASP_DEPTH_MM, RELEASE_CLEARANCE_MM, Planner, straight_approach
-from armlab.routines import Routine, Sleep
+from armlab.planning.planner import EDGE_MM, GRASP_DEPTH_MM, RELEASE_CLEARANCE_MM, Planner, straight_approach
+from armlab.station.routines import Routine, Sleep
 from armlab.tasks import scoring
 from armlab.tasks.arrange import arrange, recover, unstack
 from armlab.tasks.layouts import RAINBOW, SORT_LARGE, SORT_SMALL, Slot, buffer_spots, line, rainbow, stack

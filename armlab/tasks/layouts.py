@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 
 from armlab.board import DEFAULT_BOARD, in_mount_area
-from armlab.planning import EDGE_MM
+from armlab.planning.planner import EDGE_MM
 
 RAINBOW = ("red", "orange", "yellow", "green", "blue", "purple")
 REACH = (150.0, 330.0)

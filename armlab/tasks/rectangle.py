@@ -13,8 +13,8 @@ from __future__ import annotations
 import math
 
 from armlab.errors import ArmLabError
-from armlab.planning import Planner
-from armlab.routines import Routine
+from armlab.planning.planner import Planner
+from armlab.station.routines import Routine
 from armlab.tasks.layouts import RAINBOW
 
 

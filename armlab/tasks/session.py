@@ -3,7 +3,7 @@ the camera (s of clock time)."""
 
 from __future__ import annotations
 
-from armlab.routines import Routine, RoutineError, Until
+from armlab.station.routines import Routine, RoutineError, Until
 from armlab.tasks.basic import calibrate_camera, initialize
 
 

@@ -17,8 +17,8 @@ from armlab.errors import BadFileError, HardwareError
 from armlab.file_reading import MB, read_json
 from armlab.files import write_json_atomic
 from armlab.json_values import array, choice, joint_angles, mapping
-from armlab.motion import current_joints, move_to, set_gripper, torque
-from armlab.routines import Routine
+from armlab.planning.motion import current_joints, move_to, set_gripper, torque
+from armlab.station.routines import Routine
 
 FORMAT, VERSION = "armlab-waypoints", 1
 GRIPPER_STATES = ("open", "closed")

@@ -4,7 +4,7 @@ import pytest
 
 from armlab.gui.main_window import MainWindow
 from armlab.hardware.sim.scenes import make_scene
-from armlab.station import build_simulated_station
+from armlab.station.station import build_simulated_station
 
 SPEED = 4.0
 """The workcell's simulated time runs at most this many times real time."""

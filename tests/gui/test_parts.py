@@ -5,13 +5,13 @@ from concurrent.futures import Future
 import numpy as np
 import pytest
 
-from armlab.arm_control import Command
 from armlab.errors import BadFileError
 from armlab.gui import readouts
 from armlab.gui.commands import DirectControl, Watch
 from armlab.gui.video_view import fit_rect, image_to_widget, widget_to_image
 from armlab.gui.views import VIEWS, BirdseyeWarp, Overlays, colorize_depth, render_view
 from armlab.hardware.sim.frames import simulated_frame
+from armlab.station.arm_control import Command
 from armlab.vision.calibration import calibrate
 
 
@@ -125,7 +125,7 @@ def test_direct_control_sends_only_the_newest_slider_target():
 
 def test_the_detection_thread_says_what_block_detection_needs(scene, tmp_path):
     from armlab.gui.detection import DetectionLoop
-    from armlab.perception import COLORS_FILE, Perception
+    from armlab.station.perception import COLORS_FILE, Perception
 
     frame, _, cal = scene
     perception = Perception(lambda: None, tmp_path / COLORS_FILE)

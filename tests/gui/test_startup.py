@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from armlab.app import build_parser, main
+from armlab.cli.main import build_parser, main
 from armlab.errors import ArmLabError
 from armlab.gui.launcher import ENTRY_NAME, exec_quote, install_launcher
 from armlab.gui.startup import parse_scene, plan_start

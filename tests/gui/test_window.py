@@ -8,7 +8,7 @@ from gui_helpers import calibrate, initialize, press, torques, true_pixel, wait_
 from PyQt6.QtCore import QPoint, Qt
 
 from armlab.gui.views import BIRDSEYE, VIEWS
-from armlab.routines import move_joints
+from armlab.station.routines import move_joints
 
 NUMBER = r"[-+]?\d+(?:\.\d+)?"
 FAST_PNG = 80

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 from conftest import LATENCY_MS
 
-from armlab.arm_control import ArmControl
 from armlab.errors import HardwareError
 from armlab.hardware.arm import ALL_IDS, ARM_IDS, POSITION_LIMITS, RX200
 from armlab.hardware.control_table import POSITION_CENTRE, POSITION_RAD_PER_COUNT, radians_to_position
 from armlab.hardware.dynamixel import DynamixelBus, PortLostError, ServoError
 from armlab.hardware.sim.servos import rx200_chain
 from armlab.kinematics.geometry import JOINT_LOWER, JOINT_UPPER, SLEEP
+from armlab.station.arm_control import ArmControl
 
 TORQUE_ENABLE = 64
 LOSSY_START_SEED = 1

@@ -9,7 +9,7 @@ import zlib
 import numpy as np
 import pytest
 
-from armlab.app import main
+from armlab.cli.main import main
 from armlab.errors import ArmLabError, BadFileError
 from armlab.hardware import frame_folder
 from armlab.hardware.camera import Frame

@@ -9,17 +9,17 @@ import sys
 import numpy as np
 import pytest
 
-from armlab.app import main
+from armlab.cli.main import main
+from armlab.cli.score import score_folder
+from armlab.cli.sim_frame import write_sim_frames
 from armlab.hardware.frame_folder import load_frame
 from armlab.hardware.sim import props
 from armlab.hardware.sim import truth_labels as truth_labels_module
 from armlab.hardware.sim.frames import simulated_frame
 from armlab.hardware.sim.render import LABEL_OBJECT, CameraModel, lab_camera
-from armlab.hardware.sim.sim_frame_command import write_sim_frames
 from armlab.hardware.sim.truth_labels import frame_truth
 from armlab.hardware.sim.world import BOARD_TAGS, SimObject, default_dims
 from armlab.vision.label_scoring import FIGURES
-from armlab.vision.score_command import score_folder
 from armlab.vision.truth import load_truth
 
 FRAME_FILES = {"color.png", "depth.png", "camera.json", "joints.json", "truth.json", "SOURCE.md"}
@@ -167,7 +167,7 @@ def test_a_failure_half_way_leaves_nothing_behind(tmp_path, monkeypatch):
 
 
 def test_building_the_command_line_does_not_load_the_simulator():
-    code = ("import sys; from armlab.app import build_parser; build_parser(); "
+    code = ("import sys; from armlab.cli.main import build_parser; build_parser(); "
             "print([m for m in ('armlab.hardware.sim.render', 'armlab.hardware.sim.truth_labels', "
             "'armlab.hardware.sim.lab_scenes', 'armlab.hardware.frame_folder') if m in sys.modules])")
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout

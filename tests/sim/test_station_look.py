@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from armlab.board import DEFAULT_BOARD
+from armlab.cli.sim_frame import write_sim_frames
 from armlab.errors import BadFileError
 from armlab.hardware.sim.look_comparison import (
     SHOWCASE,
@@ -21,12 +22,11 @@ from armlab.hardware.sim.look_comparison import (
     measure_station,
 )
 from armlab.hardware.sim.render import LABEL_OBJECT, CameraModel, Renderer, lab_camera, lab_extrinsic
-from armlab.hardware.sim.sim_frame_command import write_sim_frames
 from armlab.hardware.sim.station_look import StationLook, load_looks
 from armlab.hardware.sim.world import COLORS, World
 from armlab.kinematics.geometry import SLEEP
 from armlab.kinematics.transforms import invert
-from armlab.station import build_simulated_station
+from armlab.station.station import build_simulated_station
 from armlab.vision.apriltags import TagDetector
 from armlab.vision.look_measurement import color_distributions, face_row, frame_row, measure_folder
 

@@ -3,7 +3,7 @@
 import pytest
 
 from armlab.hardware.sim.scenes import make_scene
-from armlab.station import build_simulated_station
+from armlab.station.station import build_simulated_station
 
 
 @pytest.fixture

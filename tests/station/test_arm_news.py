@@ -1,7 +1,7 @@
 """The station's state machine shows what the arm's own thread does by itself: an e-stop's confirmations arriving,
 a lost serial port being reconnected, and its return (simulated station, simulated time)."""
 
-from armlab.statemachine import State
+from armlab.station.statemachine import State
 from armlab.tasks.basic import initialize
 
 TORQUE_ENABLE = 64

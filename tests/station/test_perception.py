@@ -6,9 +6,9 @@ from dataclasses import replace
 
 from armlab.gui.detection import DetectionLoop
 from armlab.hardware.sim.scenes import make_scene
-from armlab.perception import COLORS_FILE
-from armlab.planning import Planner
-from armlab.station import build_simulated_station
+from armlab.planning.planner import Planner
+from armlab.station.perception import COLORS_FILE
+from armlab.station.station import build_simulated_station
 from armlab.tasks.session import start_up
 from armlab.vision.colors import ColorTable, default_colors, load_colors
 

@@ -1,7 +1,7 @@
 """The station's saved calibration at start-up: a file that is not a calibration record is reported, left as it
 is, and the station starts uncalibrated."""
 
-from armlab.station import CALIBRATION_FILE, build_simulated_station
+from armlab.station.station import CALIBRATION_FILE, build_simulated_station
 
 
 def test_a_saved_calibration_that_is_not_a_record_leaves_the_station_uncalibrated(tmp_path, caplog):

@@ -3,8 +3,8 @@
 import numpy as np
 
 from armlab.kinematics.geometry import HOME
-from armlab.routines import Sleep, move_joints
-from armlab.statemachine import State
+from armlab.station.routines import Sleep, move_joints
+from armlab.station.statemachine import State
 from armlab.tasks.basic import calibrate_camera, go_to_sleep, initialize
 
 TORQUE_ENABLE = 64

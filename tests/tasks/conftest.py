@@ -2,7 +2,7 @@
 
 import pytest
 
-from armlab.station import build_simulated_station
+from armlab.station.station import build_simulated_station
 from armlab.tasks.session import start_up
 
 

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from armlab.correction import Correction, Sample, pad_axis
 from armlab.hardware.sim.world import ArmImperfections, World
 from armlab.kinematics.fk import fk_pox
 from armlab.kinematics.ik import solve_ik
+from armlab.planning.correction import Correction, Sample, pad_axis
 
 GRASP_Z, PLACE_Z = 24.0, (24.0, 62.0, 100.0, 138.0)
 

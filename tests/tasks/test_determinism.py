@@ -6,7 +6,7 @@ import subprocess
 import sys
 
 from armlab.hardware.sim.scenes import make_scene
-from armlab.station import build_simulated_station
+from armlab.station.station import build_simulated_station
 from armlab.tasks.events import EVENTS, score
 from armlab.tasks.session import start_up
 

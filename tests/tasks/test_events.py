@@ -8,8 +8,8 @@ import json
 
 import pytest
 
-from armlab.app import main
-from armlab.event_command import run_event
+from armlab.cli.event import run_event
+from armlab.cli.main import main
 from armlab.tasks.events import EVENTS
 
 CASES = [(name, max(event.levels)) for name, event in EVENTS.items()]

@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 
-from armlab.correction import Correction
 from armlab.hardware.sim.world import ArmImperfections, SimObject, default_dims
-from armlab.motion import current_joints
-from armlab.planning import Planner
+from armlab.planning.correction import Correction
+from armlab.planning.motion import current_joints
+from armlab.planning.planner import Planner
 from armlab.tasks.arrange import arrange
 from armlab.tasks.layouts import Slot
 

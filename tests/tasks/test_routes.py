@@ -10,7 +10,7 @@ import pytest
 
 from armlab.kinematics.fk import fk_pox
 from armlab.kinematics.ik import solve_ik
-from armlab.routes import HUB_RADIUS_MM, hub_route, obstruction, rise_first
+from armlab.planning.routes import HUB_RADIUS_MM, hub_route, obstruction, rise_first
 
 
 class Thing(NamedTuple):

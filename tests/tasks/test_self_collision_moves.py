@@ -7,15 +7,15 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from armlab.arm_control import ArmControl
 from armlab.errors import UnreachableError
 from armlab.hardware.arm import RX200
 from armlab.hardware.sim.servos import rx200_chain
 from armlab.kinematics import HOME, SLEEP, fk_pox
 from armlab.kinematics.collision import self_collision
-from armlab.motion import move_to
-from armlab.routes import self_collision_on_way
+from armlab.planning.motion import move_to
+from armlab.planning.routes import self_collision_on_way
 from armlab.sim_clock import SimClock
+from armlab.station.arm_control import ArmControl
 
 INSIDE_THE_BASE = np.array([0.0, -1.53622725, 1.40019593, 1.70682764, 0.0])
 """What ``ik 0 0 30`` once answered: the tip on the waist axis 30 mm up, inside the base (rad)."""

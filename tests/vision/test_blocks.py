@@ -18,7 +18,7 @@ from armlab.hardware.sim.scenes import SCENES, checkpoint_stacks, make_scene
 from armlab.hardware.sim.station_look import StationLook
 from armlab.hardware.sim.world import BOARD_TAGS, SimObject, World, default_dims, elevated_tags
 from armlab.kinematics.transforms import invert
-from armlab.planning import LOOK
+from armlab.planning.planner import LOOK
 from armlab.vision.block_drawing import draw_detections
 from armlab.vision.block_scoring import column_tops, match_blocks
 from armlab.vision.block_tracker import BlockTracker

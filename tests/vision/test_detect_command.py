@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from armlab.app import main
+from armlab.cli.main import main
 from armlab.hardware.frame_folder import save_frame
 from armlab.hardware.sim.frames import simulated_frame
 from armlab.hardware.sim.scenes import make_scene

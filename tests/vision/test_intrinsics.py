@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from armlab.app import main
+from armlab.cli.main import main
 from armlab.errors import CalibrationError
 from armlab.kinematics.transforms import rot_x, rot_y, rot_z
 from armlab.vision.intrinsics import calibrate_intrinsics

@@ -13,15 +13,15 @@ from concurrent.futures import Executor, Future
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from armlab.arm_control import ArmControl
 from armlab.board import DEFAULT_BOARD, BoardLayout, board_to_dict, load_board
 from armlab.clock import Clock, WallClock
 from armlab.errors import ArmLabError
 from armlab.files import write_json_atomic
 from armlab.hardware.arm import RX200
 from armlab.hardware.camera import Camera
-from armlab.perception import COLORS_FILE, Perception
-from armlab.statemachine import StateMachine
+from armlab.station.arm_control import ArmControl
+from armlab.station.perception import COLORS_FILE, Perception
+from armlab.station.statemachine import StateMachine
 from armlab.vision.calibration import Calibration, load_calibration, save_calibration
 
 log = logging.getLogger(__name__)

@@ -8,14 +8,14 @@ tried first; near the edge of reach and on tall towers the gripper tilts, down t
 
 After each placement the camera is asked where the block landed (a fresh frame, detection off the state
 machine's thread). From where the tip was sent to grasp and to release and where the block landed, the arm's
-systematic tip error over the board is fitted (``Correction``, armlab/correction.py) and taken off every
+systematic tip error over the board is fitted (``Correction``, armlab/planning/correction.py) and taken off every
 later target: the arm's joint offsets and sag are systematic, so a few placements remove most of them. Sorting,
 whose zones need no precision, may skip that look (``confirm``) and look once after a pass instead. The sag
 also lowers the tip: before grasping a block that stands on another, the camera measures how low the arm
 stands there (armlab/vision/arm_height.py), so the fingers stay clear of the block below.
 
 Travel moves are checked against everything seen and go round a tall stack when it is in the way
-(armlab/routes.py).
+(armlab/planning/routes.py).
 
 ``transfer`` adds recovery: a missed grasp or a dropped block is retried after looking again; a target taken by
 another block gets that block moved to a free spot first.
@@ -32,16 +32,16 @@ from itertools import pairwise
 
 import numpy as np
 
-from armlab.correction import Correction, Sample, pad_axis
 from armlab.errors import RouteBlockedError, UnreachableError
 from armlab.kinematics.arm_shape import PAD_BEYOND_TIP_MM
 from armlab.kinematics.fk import fk_pox
 from armlab.kinematics.grasp import CUBE_PERIOD, GraspPlan, face_aligned_roll, plan_grasp
 from armlab.kinematics.ik import solve_ik
 from armlab.kinematics.pose import approach_angles
-from armlab.motion import current_joints, move_to, set_gripper
-from armlab.routes import PASS_OVER_MM, hub_route, obstruction, rise_first
-from armlab.routines import Routine, RoutineError, Until
+from armlab.planning.correction import Correction, Sample, pad_axis
+from armlab.planning.motion import current_joints, move_to, set_gripper
+from armlab.planning.routes import PASS_OVER_MM, hub_route, obstruction, rise_first
+from armlab.station.routines import Routine, RoutineError, Until
 from armlab.vision.arm_height import height_error
 from armlab.vision.blocks import Block, Detections, Distractor
 

@@ -12,8 +12,8 @@ import numpy as np
 
 from armlab.errors import UnreachableError
 from armlab.kinematics.geometry import HOME, VELOCITY_LIMIT
-from armlab.routes import self_collision_on_way
-from armlab.routines import ARRIVAL_TOLERANCE, CommandDone, Routine, RoutineError, Sleep, Until
+from armlab.planning.routes import self_collision_on_way
+from armlab.station.routines import ARRIVAL_TOLERANCE, CommandDone, Routine, RoutineError, Sleep, Until
 
 MIN_MOVE_S = 0.3
 """Shortest moving time (s) given to any move."""

@@ -13,11 +13,11 @@ import argparse
 import sys
 import tempfile
 
-from armlab.argument_parser import positive_number
+from armlab.cli.arguments import positive_number
 from armlab.errors import ArmLabError
 from armlab.hardware.sim.scenes import make_scene
 from armlab.json_output import print_json
-from armlab.station import build_simulated_station
+from armlab.station.station import build_simulated_station
 from armlab.tasks.events import EVENTS, score
 from armlab.tasks.session import start_up
 

@@ -16,10 +16,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from armlab.cli.output_paths import output_folder
 from armlab.errors import ArmLabError
 from armlab.files import write_folder_atomic
 from armlab.json_output import print_json
-from armlab.output_paths import output_folder
 
 DEFAULT_SCENE = "lab_mixed:1"
 

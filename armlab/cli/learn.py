@@ -11,8 +11,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from armlab.cli.output_paths import output_file
 from armlab.json_output import json_text
-from armlab.output_paths import output_file
 
 
 def learn_from_folders(folders, board_name: str | None = None):

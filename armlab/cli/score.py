@@ -12,8 +12,8 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
+from armlab.cli.detect import add_detection_options, calibration_for
 from armlab.json_output import print_json
-from armlab.vision.detect_command import add_detection_options, calibration_for
 
 
 @dataclass(frozen=True)

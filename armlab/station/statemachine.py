@@ -1,6 +1,6 @@
 """The station's one state machine: which behaviour runs, its status message, and the e-stop.
 
-A behaviour is a step routine (``armlab.routines``). ``tick()`` — called ~100 times a second by the GUI's timer,
+A behaviour is a step routine (``armlab.station.routines``). ``tick()`` — called ~100 times a second by the GUI's timer,
 or in a loop by the headless runner — polls the current routine's wait and resumes it when the wait is over;
 nothing in a tick blocks on hardware. ``estop()`` acts at once: it e-stops the arm (the torque-off broadcast
 goes out at once, the servos' confirmations follow on the arm's own thread), abandons the routine and stays in
@@ -15,7 +15,7 @@ from collections.abc import Callable
 from enum import StrEnum
 
 from armlab.errors import ArmLabError
-from armlab.routines import Routine, Wait
+from armlab.station.routines import Routine, Wait
 
 log = logging.getLogger(__name__)
 

@@ -8,8 +8,8 @@ import os
 import sys
 from pathlib import Path
 
+from armlab.cli.output_paths import output_folder
 from armlab.errors import ArmLabError
-from armlab.output_paths import output_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

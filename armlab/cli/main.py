@@ -9,11 +9,11 @@ import argparse
 import sys
 
 from armlab import __version__
-from armlab.argument_parser import ArmLabArgumentParser, positive_number
+from armlab.cli.arguments import ArmLabArgumentParser, positive_number
+from armlab.cli.kinematics import add_fk_parser, add_ik_parser
+from armlab.cli.output_paths import output_file, output_folder
 from armlab.errors import ArmLabError
 from armlab.json_output import print_json as _print_json
-from armlab.kinematics.kinematics_command import add_fk_parser, add_ik_parser
-from armlab.output_paths import output_file, output_folder
 
 MIN_PATTERN_CORNERS = 2
 """Fewest inner corners along each side of a checkerboard OpenCV finds."""
@@ -166,17 +166,17 @@ def build_parser() -> argparse.ArgumentParser:
     intr.add_argument("--square", type=positive_number, default=25.0, help="square size in mm (default 25)")
     intr.add_argument("--factory", metavar="FRAME_DIR", help="a frame folder whose camera.json holds the factory K")
     intr.set_defaults(handler=_run_calibrate_intrinsics)
-    from armlab.vision.detect_command import add_detect_parser
+    from armlab.cli.detect import add_detect_parser
     add_detect_parser(sub)
-    from armlab.vision.score_command import add_score_parser
+    from armlab.cli.score import add_score_parser
     add_score_parser(sub)
-    from armlab.vision.learn_command import add_learn_parser
+    from armlab.cli.learn import add_learn_parser
     add_learn_parser(sub)
-    from armlab.hardware.sim.sim_frame_command import add_sim_frame_parser
+    from armlab.cli.sim_frame import add_sim_frame_parser
     add_sim_frame_parser(sub)
-    from armlab.gui.label_command import add_label_parser
+    from armlab.cli.label import add_label_parser
     add_label_parser(sub)
-    from armlab.event_command import add_event_parser
+    from armlab.cli.event import add_event_parser
     add_event_parser(sub)
     return parser
 

@@ -11,8 +11,8 @@ import argparse
 import sys
 from typing import TYPE_CHECKING
 
+from armlab.cli.output_paths import output_file
 from armlab.json_output import json_text
-from armlab.output_paths import output_file
 
 IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg")
 """Image files ``--image`` writes."""

@@ -1,0 +1,1 @@
+"""The ``armlab`` command line: one module per command."""

@@ -1,0 +1,1 @@
+"""Planning: turning detections into checked pick-and-place motions."""
