@@ -2,8 +2,9 @@
 
 A routine ``yield``s a ``Wait`` whenever it has to wait (for time to pass, for an arm command to run, for the
 arm to arrive); the state machine checks the wait on every tick and resumes the routine when it is over. No
-step blocks, so an e-stop is honoured within one tick, and the same routines run headless (``run_headless``).
-A routine ends by returning a status message, or raises an ``ArmLabError`` whose message the user sees.
+step blocks, so an e-stop is honoured within one tick, and the same routines run headless
+(``StateMachine.run``). A routine reports progress by yielding ``Say(text)``, which waits for nothing. It ends
+by returning a status message, or raises an ``ArmLabError`` whose message the user sees.
 """
 
 from __future__ import annotations
@@ -25,6 +26,16 @@ class Wait:
 
     def over(self, now: float) -> bool:
         raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class Say(Wait):
+    """Progress to show as the status message; waits for nothing (the machine shows it and resumes at once)."""
+
+    text: str
+
+    def over(self, now: float) -> bool:
+        return True
 
 
 @dataclass
@@ -93,20 +104,3 @@ def move_joints(control, q, moving_time: float, accel_time: float | None = None,
         return state is not None and float(np.max(np.abs(state.positions - q))) < ARRIVAL_TOLERANCE
 
     yield Until(arrived, moving_time * 0.1 + SETTLE_TIMEOUT, "the move to the target")
-
-
-def run_headless(routine: Routine, clock, tick: float = 0.005, should_stop: Callable[[], bool] | None = None):
-    """Run a routine to its end without a GUI, polling waits every ``tick`` s of clock time; returns its
-    message. ``should_stop`` (polled each tick) abandons it early, returning None."""
-    wait = None
-    try:
-        while True:
-            if should_stop is not None and should_stop():
-                routine.close()
-                return None
-            if wait is None or wait.over(clock.now()):
-                wait = routine.send(None)
-                continue
-            clock.sleep(tick)
-    except StopIteration as end:
-        return end.value

@@ -15,7 +15,7 @@ from collections.abc import Callable
 from enum import StrEnum
 
 from armlab.errors import ArmLabError
-from armlab.station.routines import Routine, Wait
+from armlab.station.routines import Routine, Say, Wait
 
 log = logging.getLogger(__name__)
 
@@ -72,7 +72,7 @@ class StateMachine:
                 listener(self.state, self.status)
 
     def say(self, status: str) -> None:
-        """Show a status message without changing state (used by routines through their context)."""
+        """Show a status message without changing state (a routine yields ``Say`` instead)."""
         self._set(status=status)
 
     # --- running behaviours ---------------------------------------------------------------------------------
@@ -141,7 +141,11 @@ class StateMachine:
         try:
             if self._wait is not None and not self._wait.over(self.clock.now()):
                 return
-            self._wait = routine.send(None)
+            wait = routine.send(None)
+            while isinstance(wait, Say):
+                self._set(status=wait.text)
+                wait = routine.send(None)
+            self._wait = wait
         except StopIteration as end:
             self._routine, self._wait = None, None
             self._set(None if self.state == State.MANUAL else str(State.IDLE), end.value or "Done — idle")
