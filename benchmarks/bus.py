@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from armlab.clock import WallClock
-from armlab.hardware.arm import RX200
+from armlab.hardware.arm import RX200Driver
 from armlab.hardware.control_table import POSITION_RAD_PER_COUNT
 from armlab.hardware.sim.servos import rx200_chain
 
@@ -56,7 +56,7 @@ def process_cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def first_motion_latency(arm: RX200, clock: WallClock, goal: np.ndarray, moving_time: float) -> float | None:
+def first_motion_latency(arm: RX200Driver, clock: WallClock, goal: np.ndarray, moving_time: float) -> float | None:
     """Seconds from the command to the first state with a joint ≥ 1 count away from the state before it."""
     before = arm.next_state()
     started = clock.now()
@@ -69,7 +69,7 @@ def first_motion_latency(arm: RX200, clock: WallClock, goal: np.ndarray, moving_
     return None
 
 
-def estop_time(arm: RX200, clock: WallClock, goal: np.ndarray) -> float:
+def estop_time(arm: RX200Driver, clock: WallClock, goal: np.ndarray) -> float:
     """Wall seconds from ``estop()`` until every servo has confirmed torque off (the driver's state thread gets
     the confirmations after the broadcast), in the middle of a move."""
     arm.set_positions(goal, 1.0, 0.2)
@@ -93,7 +93,7 @@ def run(seconds: float, period: float, faults: float, latency_ms: float | None) 
     try:
         port = child.stdout.readline().strip()
         clock = WallClock()
-        with RX200(port, clock, latency_ms=latency_ms) as arm:
+        with RX200Driver(port, clock, latency_ms=latency_ms) as arm:
             child.stdin.write("start faults\n")
             child.stdin.flush()
             first = arm.next_state()

@@ -234,7 +234,7 @@ class _Counters:
     missing: list[int] = field(default_factory=list)
 
 
-class RX200:
+class RX200Driver:
     """The RX200 arm on a Dynamixel bus (a U2D2 port or the virtual chain's pty).
 
     ``start()`` runs the start-up sequence (up to ``start_attempts`` times) and the driver's threads; ``stop()``
@@ -288,7 +288,7 @@ class RX200:
 
     # --- life cycle -----------------------------------------------------------------------------------------
 
-    def start(self) -> RX200:
+    def start(self) -> RX200Driver:
         """Open the port, configure every servo as Interbotix does (no motion), start the state and e-stop threads.
 
         Every transaction has its own retries, yet under heavy reply loss one of the hundred or so can still
@@ -319,7 +319,7 @@ class RX200:
         self._thread = self._estop_thread = None
         self.bus.close()
 
-    def __enter__(self) -> RX200:
+    def __enter__(self) -> RX200Driver:
         return self.start()
 
     def __exit__(self, *exc) -> None:

@@ -17,7 +17,7 @@ from armlab.board import DEFAULT_BOARD, BoardLayout, board_to_dict, load_board
 from armlab.clock import Clock, WallClock
 from armlab.errors import ArmLabError
 from armlab.files import write_json_atomic
-from armlab.hardware.arm import RX200
+from armlab.hardware.arm import RX200Driver
 from armlab.hardware.camera import Camera
 from armlab.station.arm_control import ArmControl
 from armlab.station.perception import COLORS_FILE, Perception
@@ -36,7 +36,7 @@ class Station:
     """Everything the state machine and the GUI work with. ``workcell`` is None on real hardware."""
 
     clock: Clock
-    arm: RX200
+    arm: RX200Driver
     control: ArmControl
     camera: Camera
     machine: StateMachine
@@ -146,7 +146,7 @@ def build_simulated_station(data_dir, scene=(), seed: int = 0, pace: float | Non
     clock = SimClock(pace)
     workcell = Workcell(clock=clock, scene=scene, imperfections=imperfections, seed=seed).start()
     try:
-        arm = RX200(workcell.port_name, clock).start()
+        arm = RX200Driver(workcell.port_name, clock).start()
     except BaseException:
         workcell.stop()
         raise
@@ -167,7 +167,7 @@ def build_hardware_station(data_dir, port: str, camera_source: str | None = None
         camera = RealSenseCamera(serial=camera_source, clock=clock)
     camera.start()
     try:
-        arm = RX200(port, clock).start()
+        arm = RX200Driver(port, clock).start()
     except BaseException:
         camera.stop()
         raise

@@ -7,7 +7,7 @@ chain answers once request and reply have crossed the line (well under a millise
 
 import pytest
 
-from armlab.hardware.arm import RX200
+from armlab.hardware.arm import RX200Driver
 from armlab.hardware.sim.servos import rx200_chain
 from armlab.sim_clock import SimClock
 
@@ -29,7 +29,7 @@ def chain(clock):
 
 @pytest.fixture
 def arm(chain, clock):
-    driver = RX200(chain.port_name, clock, latency_ms=LATENCY_MS).start()
+    driver = RX200Driver(chain.port_name, clock, latency_ms=LATENCY_MS).start()
     yield driver
     driver.stop()
 

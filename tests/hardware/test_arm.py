@@ -7,7 +7,7 @@ import pytest
 from conftest import LATENCY_MS
 
 from armlab.errors import HardwareError, UnreachableError
-from armlab.hardware.arm import ALL_IDS, ARM_IDS, RX200
+from armlab.hardware.arm import ALL_IDS, ARM_IDS, RX200Driver
 from armlab.hardware.dynamixel import PortLostError, ServoError
 from armlab.hardware.sim.servos import rx200_chain
 from armlab.kinematics.geometry import SLEEP
@@ -60,7 +60,7 @@ def move_and_time(arm, clock, goal, moving_time, accel_time=0.3, tolerance=0.002
 
 def test_start_up_leaves_the_register_state_of_the_reference_and_does_not_move(chain, clock):
     before = np.array([chain.servo(sid).joint_angle() for sid in ALL_IDS])
-    with RX200(chain.port_name, clock, latency_ms=LATENCY_MS) as arm:
+    with RX200Driver(chain.port_name, clock, latency_ms=LATENCY_MS) as arm:
         assert registers(arm, RUNTIME_REGISTERS) == EXPECTED_RUNTIME
         assert registers(arm, EEPROM_REGISTERS) == EXPECTED_EEPROM
         assert registers(arm, ("Torque_Enable",)) == {sid: (1,) for sid in ALL_IDS}
@@ -283,7 +283,7 @@ def test_faulty_bus_never_reports_a_wrong_position_and_keeps_95_percent_of_updat
     within what the chain truly showed in that interval. At least 95 % of the read cycles must deliver a state
     (the absolute rate under faults depends on the machine: see benchmarks/bus.py --faults).
     """
-    with rx200_chain(clock) as chain, RX200(chain.port_name, clock, latency_ms=2.0) as arm:
+    with rx200_chain(clock) as chain, RX200Driver(chain.port_name, clock, latency_ms=2.0) as arm:
         truth: list[tuple[float, float, np.ndarray]] = []  # (clock before, clock after, true angles)
         states: dict[int, object] = {}
         done = threading.Event()

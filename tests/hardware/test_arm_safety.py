@@ -7,7 +7,7 @@ import pytest
 from conftest import LATENCY_MS
 
 from armlab.errors import HardwareError
-from armlab.hardware.arm import ALL_IDS, ARM_IDS, POSITION_LIMITS, RX200
+from armlab.hardware.arm import ALL_IDS, ARM_IDS, POSITION_LIMITS, RX200Driver
 from armlab.hardware.control_table import POSITION_CENTRE, POSITION_RAD_PER_COUNT, radians_to_position
 from armlab.hardware.dynamixel import DynamixelBus, PortLostError, ServoError
 from armlab.hardware.sim.servos import rx200_chain
@@ -157,7 +157,7 @@ def test_start_up_is_retried_as_a_whole_under_reply_loss(clock):
     for attempts in (1, 3):
         with rx200_chain(clock) as chain:
             chain.set_reply_faults(drop=0.10, seed=LOSSY_START_SEED)
-            arm = RX200(chain.port_name, clock, latency_ms=LATENCY_MS, start_attempts=attempts)
+            arm = RX200Driver(chain.port_name, clock, latency_ms=LATENCY_MS, start_attempts=attempts)
             if attempts == 1:
                 with pytest.raises(ServoError, match="failed after 3 attempts"):
                     arm.start()
@@ -173,5 +173,5 @@ def test_start_up_names_the_last_failure_when_every_attempt_fails(chain, clock):
     chain.servo(4).set_responsive(False)
     with pytest.raises(ServoError, match=r"RX200 start-up failed 3 times in a row; the last time: servo 4 \(elbow\): "
                                          r"ping failed after 3 attempts") as failure:
-        RX200(chain.port_name, clock, latency_ms=LATENCY_MS).start()
+        RX200Driver(chain.port_name, clock, latency_ms=LATENCY_MS).start()
     assert (failure.value.servo_id, failure.value.joint) == (4, "elbow")

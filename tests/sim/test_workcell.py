@@ -4,7 +4,7 @@ places a block while the physics thread steps the world; the gripper stalls on t
 import numpy as np
 import pytest
 
-from armlab.hardware.arm import RX200
+from armlab.hardware.arm import RX200Driver
 from armlab.hardware.sim.workcell import Workcell
 from armlab.hardware.sim.world import ELEVATED_TAG_SPOTS, ArmImperfections, SimObject, default_dims
 from armlab.kinematics.grasp import plan_grasp
@@ -35,7 +35,7 @@ def test_the_driver_picks_and_places_a_block_in_the_simulated_workcell():
     clock = SimClock()
     block = SimObject(1, "cube", "green", "large", 0.0, 250.0, 0.0, 0.2, default_dims("cube"))
     with Workcell(clock=clock, scene=[block], imperfections=ArmImperfections.ideal()) as cell:
-        arm = RX200(cell.port_name, clock, latency_ms=0.5).start()
+        arm = RX200Driver(cell.port_name, clock, latency_ms=0.5).start()
         try:
             if not arm.torque_enabled:
                 arm.torque_on()

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from armlab.errors import UnreachableError
-from armlab.hardware.arm import RX200
+from armlab.hardware.arm import RX200Driver
 from armlab.hardware.sim.servos import rx200_chain
 from armlab.kinematics import HOME, SLEEP, fk_pox
 from armlab.kinematics.collision import self_collision
@@ -29,7 +29,7 @@ def station():
     """The real RX200 driver and its command thread on the virtual servo chain (resting in the sleep pose)."""
     clock = SimClock()
     with rx200_chain(clock) as chain:
-        arm = RX200(chain.port_name, clock).start()
+        arm = RX200Driver(chain.port_name, clock).start()
         control = ArmControl(arm)
         yield SimpleNamespace(arm=arm, control=control, clock=clock)
         control.close()
