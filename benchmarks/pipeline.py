@@ -32,13 +32,14 @@ from PyQt6.QtCore import QEvent, QObject, QPoint, Qt, QTimer  # noqa: E402
 from PyQt6.QtTest import QTest  # noqa: E402
 from PyQt6.QtWidgets import QApplication  # noqa: E402
 
+from armlab.board import DEFAULT_BOARD  # noqa: E402
 from armlab.gui.frame_worker import to_qimage  # noqa: E402
 from armlab.gui.main_window import MainWindow  # noqa: E402
 from armlab.gui.views import BirdseyeWarp, Overlays, render_view  # noqa: E402
 from armlab.hardware.camera import Camera, Frame  # noqa: E402
 from armlab.hardware.sim.render import Renderer, lab_camera  # noqa: E402
 from armlab.hardware.sim.scenes import make_scene  # noqa: E402
-from armlab.hardware.sim.world import BOARD_TAGS, World  # noqa: E402
+from armlab.hardware.sim.world import World  # noqa: E402
 from armlab.station.station import build_simulated_station  # noqa: E402
 from armlab.vision.apriltags import TagDetector  # noqa: E402
 from armlab.vision.blocks import detect_blocks  # noqa: E402
@@ -51,7 +52,7 @@ MAX_HOVER_LAG_FRAMES = 1
 
 def arm_frames(n: int) -> list[Frame]:
     """``n`` frames of a Pick 'n sort scene, the arm sweeping slowly above the board (rad)."""
-    world = World(objects=make_scene("pick_n_sort", 1, 0), tags=BOARD_TAGS)
+    world = World(objects=make_scene("pick_n_sort", 1, 0), tags=DEFAULT_BOARD.tags)
     renderer = Renderer(lab_camera(), noise=True, seed=0)
     frames = []
     for i in range(n):

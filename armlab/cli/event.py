@@ -1,7 +1,8 @@
 """``armlab event NAME --level L --seed S [--headless] [--ideal-camera] [--speed FACTOR]``: run a competition
-event on the simulated workcell and print JSON with the score, the maximum, the time in simulated seconds and any
-failure. The camera shows a real station's look drawn by the seed; ``--ideal-camera`` renders it cleanly instead.
-In the window, ``--speed`` simulated seconds pass per real second (default 1: real time).
+event on the simulated workcell and print JSON with the score, the maximum, the time in simulated seconds, how the
+run ended ("finished" or why not) and any failure. The camera shows a real station's look drawn by the seed;
+``--ideal-camera`` renders it cleanly instead. In the window, ``--speed`` simulated seconds pass per real second
+(default 1: real time) and the event panel shows the event ready to start; without a display it runs headless.
 
 Headless, the workcell's simulated time runs as fast as the computer goes and the run depends only on the event,
 level and seed: the same command gives the same result on any computer, however busy.
@@ -10,6 +11,7 @@ level and seed: the same command gives the same result on any computer, however 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 
@@ -18,7 +20,8 @@ from armlab.errors import ArmLabError
 from armlab.hardware.sim.scenes import make_scene
 from armlab.json_output import print_json
 from armlab.station.station import build_simulated_station
-from armlab.tasks.events import EVENTS, score
+from armlab.tasks.event_record import ending, result_document, truth_score
+from armlab.tasks.events import EVENTS
 from armlab.tasks.session import start_up
 
 
@@ -42,22 +45,21 @@ def run_event(name: str, level: int, seed: int, data_dir=None, ideal_camera: boo
         station = build_simulated_station(data_dir or scratch, scene=make_scene(name, level, seed), seed=seed,
                                           ideal_camera=ideal_camera)
         try:
-            setup = station.machine.run("initialize", start_up(station), timeout=120.0)
-            failure = "" if station.calibration is not None else setup
+            machine = station.machine
+            message = machine.run("initialize", start_up(station), timeout=120.0)
+            failure = status = "" if machine.outcome.ok else message
             elapsed = 0.0
-            status = ""
             if not failure:
                 start = station.clock.now()
-                status = station.machine.run(name, event.routine(station, level), timeout=event.time_limit_s * 1.5)
+                message = machine.run(name, event.routine(station, level), timeout=event.time_limit_s * 1.5,
+                                      title=event.title)
                 elapsed = station.clock.now() - start
-                failure = status if ("failed" in status or "error" in status.lower()) else ""
-            world = station.workcell.world
-            result = score(name, level, world.objects, elapsed, world.events)
+                failure = message if machine.outcome.error is not None else ""
+                status = ending(machine.outcome, elapsed, event.time_limit_s)
+            result = truth_score(station.workcell.world, name, level).measure(elapsed)
         finally:
             station.close()
-    return {"event": name, "level": level, "seed": seed, "score": result.points, "max_score": result.max_points,
-            "time_s": round(elapsed, 1), "time_limit_s": event.time_limit_s, "details": list(result.details),
-            "failure": failure, "status": "" if failure else status}
+    return result_document(name, level, seed, result, elapsed, status, failure, message)
 
 
 def _open_window(args) -> int | None:
@@ -67,11 +69,15 @@ def _open_window(args) -> int | None:
     except ImportError as error:
         print(f"armlab: no station window ({error}); running headless", file=sys.stderr)
         return None
-
-    print(f"armlab: the window opens on the {args.name} level {args.level} layout; press its event button",
-          file=sys.stderr)
-    window_args = argparse.Namespace(sim=True, port=None, camera=None, scene=f"{args.name}:{args.level}",
-                                     seed=args.seed, data_dir=None, ideal_camera=args.ideal_camera, pace=args.speed)
+    if startup.display_problem(os.environ, sys.platform):
+        print("armlab: no display to open the station window on; running headless", file=sys.stderr)
+        return None
+    print(f"armlab: the window opens with {EVENTS[args.name].title} level {args.level} ready; press Start in its "
+          "panel", file=sys.stderr)
+    event = f"{args.name}:{args.level}"
+    window_args = argparse.Namespace(sim=True, port=None, camera=None, scene=event, event=event, seed=args.seed,
+                                     data_dir=None, board=None, ideal_camera=args.ideal_camera, pace=args.speed,
+                                     screenshot=None, size=None, view=None)
     return startup.run(window_args)
 
 

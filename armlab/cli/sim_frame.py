@@ -20,6 +20,7 @@ from armlab.cli.output_paths import output_folder
 from armlab.errors import ArmLabError
 from armlab.files import write_folder_atomic
 from armlab.json_output import print_json
+from armlab.station.start_plan import parse_scene
 
 DEFAULT_SCENE = "lab_mixed:1"
 
@@ -104,8 +105,6 @@ def write_sim_frames(out_dir, name: str = "lab_mixed", level: int = 1, seed: int
 
 def run_sim_frame(args: argparse.Namespace) -> int:
     """Handler of ``armlab sim-frame``; ArmLabError propagates to the caller's one-line message."""
-    from armlab.gui.startup import parse_scene
-
     name, level = parse_scene(args.scene)
     frames = write_sim_frames(args.out_dir, name, level, args.seed, args.count, args.camera_seed, args.ideal_camera)
     return print_json({"out_dir": str(args.out_dir), "scene": name, "level": level, "frames": frames})

@@ -1,29 +1,21 @@
 """The colour tuner: sliders for each colour's lower and upper bounds in HSV or YCrCb over a frame, with the mask
 and the detections shown live, and a Save button that writes the colour file atomically.
 
-The widget only wires controls to ``vision.color_tuning.ColorTuningModel``, which does the work. Standalone::
-
-    python -m armlab.gui.color_tuner FRAME_DIR [--calibration FILE] [--colors FILE]
-
-(without ``--calibration`` the frame's own tags calibrate the camera; ``--colors`` is read and saved to, by
-default the shipped ``resources/colors.json``). In the station, ``open_tuner`` opens it on the camera's latest
-frame with the station's colour table, and a saved table goes through the station's ``Perception``: written to
-its data folder and used by every block detection from then on.
+The widget only wires controls to ``vision.color_tuning.ColorTuningModel``, which does the work. On a saved frame
+folder it is ``armlab tune FRAME_DIR [--calibration FILE] [--colors FILE]`` (``cli/tune.py``). In the station,
+``open_tuner`` opens it on the camera's latest frame with the station's colour table, and a saved table goes
+through the station's ``Perception``: written to its data folder and used by every block detection from then on.
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 
-import numpy as np
 from PyQt6.QtCore import Qt, pyqtSignal
 from PyQt6.QtGui import QImage, QPixmap
 from PyQt6.QtWidgets import (
-    QApplication,
     QComboBox,
     QGridLayout,
     QHBoxLayout,
@@ -37,9 +29,18 @@ from PyQt6.QtWidgets import (
 
 from armlab.errors import ArmLabError
 from armlab.vision.color_tuning import ColorTuningModel, mask_share
-from armlab.vision.colors import CHANNEL_MAX, DEFAULT_COLORS_PATH, SPACES, ColorTable, load_colors, save_colors
+from armlab.vision.colors import CHANNEL_MAX, SPACES, ColorTable, save_colors
 
 CHANNELS = {"HSV": ("H", "S", "V"), "YCrCb": ("Y", "Cr", "Cb")}
+CHANNEL_UNITS = {
+    "HSV": ("hue 0–179 (OpenCV: degrees ÷ 2; 0 red, 30 yellow, 60 green, 120 blue)", "saturation 0–255 (0 grey)",
+            "value (brightness) 0–255"),
+    "YCrCb": ("luma (brightness) 0–255", "red difference 0–255 (128 neutral)", "blue difference 0–255 (128 neutral)"),
+}
+"""What each channel's numbers mean, in OpenCV's 8-bit units."""
+RANGE_HELP = ("A range is one box of lower–upper bounds on the three channels (inclusive); a colour is every pixel "
+              "inside any of its ranges, so red has two, its hue wrapping round from 179 to 0. The sliders edit the "
+              "range chosen here.")
 PREVIEW_WIDTH = 800
 
 
@@ -63,20 +64,30 @@ class ColorTuner(QWidget):
         self.color = QComboBox()
         self.color.addItems(table.names)
         self.range_index = QSpinBox()
+        self.range_index.setToolTip(RANGE_HELP)
         self.sliders: list[tuple[QLabel, QSlider, QSlider]] = []
+        self.values: list[tuple[QLabel, QLabel]] = []
+        """Each channel's lower and upper bound as numbers."""
+        self.units: list[QLabel] = []
         bounds = QGridLayout()
         bounds.addWidget(QLabel("lower"), 0, 1)
-        bounds.addWidget(QLabel("upper"), 0, 2)
+        bounds.addWidget(QLabel("upper"), 0, 3)
         for row in range(3):
             lower, upper = QSlider(Qt.Orientation.Horizontal), QSlider(Qt.Orientation.Horizontal)
-            label = QLabel()
+            label, units = QLabel(), QLabel()
             label.setMinimumWidth(30)
-            for slider in (lower, upper):
+            shown = (QLabel(), QLabel())
+            for slider, value, column in ((lower, shown[0], 1), (upper, shown[1], 3)):
                 slider.valueChanged.connect(self._bounds_changed)
+                value.setMinimumWidth(30)
+                value.setAlignment(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+                bounds.addWidget(slider, row + 1, column)
+                bounds.addWidget(value, row + 1, column + 1)
             bounds.addWidget(label, row + 1, 0)
-            bounds.addWidget(lower, row + 1, 1)
-            bounds.addWidget(upper, row + 1, 2)
+            bounds.addWidget(units, row + 1, 5)
             self.sliders.append((label, lower, upper))
+            self.values.append(shown)
+            self.units.append(units)
         self.image = QLabel("No frame")
         self.image.setAlignment(Qt.AlignmentFlag.AlignCenter)
         self.status = QLabel()
@@ -84,12 +95,17 @@ class ColorTuner(QWidget):
         self.save_button.clicked.connect(self.save)
         top = QHBoxLayout()
         for caption, widget in (("Space", self.space), ("Colour", self.color), ("Range", self.range_index)):
-            top.addWidget(QLabel(caption))
+            label = QLabel(caption)
+            label.setToolTip(widget.toolTip())
+            top.addWidget(label)
             top.addWidget(widget)
         top.addStretch(1)
         top.addWidget(self.save_button)
         layout = QVBoxLayout(self)
+        self.range_help = QLabel(RANGE_HELP)
+        self.range_help.setWordWrap(True)
         layout.addLayout(top)
+        layout.addWidget(self.range_help)
         layout.addLayout(bounds)
         layout.addWidget(self.image, 1)
         layout.addWidget(self.status)
@@ -111,24 +127,42 @@ class ColorTuner(QWidget):
         """Load the selected range's bounds into the sliders."""
         name = self.color.currentText()
         self._updating = True
-        self.range_index.setRange(0, self.model.range_count(name) - 1)
-        lower, upper = self.model.bounds(name, self.range_index.value())
+        count = self.model.range_count(name)
+        self.range_index.setRange(1, count)
+        self.range_index.setSuffix(f" of {count}")
+        lower, upper = self.model.bounds(name, self._range())
         space = self.model.table.space
-        for (label, lo, hi), channel, top, a, b in zip(self.sliders, CHANNELS[space], CHANNEL_MAX[space], lower,
-                                                      upper, strict=True):
+        for (label, lo, hi), units, channel, meaning, top, a, b in zip(
+                self.sliders, self.units, CHANNELS[space], CHANNEL_UNITS[space], CHANNEL_MAX[space], lower, upper,
+                strict=True):
             label.setText(channel)
+            label.setToolTip(meaning)
+            units.setText(meaning)
             for slider, value in ((lo, a), (hi, b)):
                 slider.setRange(0, top)
                 slider.setValue(value)
         self._updating = False
+        self._show_values()
         self.refresh()
+
+    def _range(self) -> int:
+        """Index (from 0) of the range being edited (the box counts from 1)."""
+        return self.range_index.value() - 1
+
+    def _show_values(self) -> None:
+        """Write the selected range's bounds beside their sliders."""
+        lower, upper = self.model.bounds(self.color.currentText(), self._range())
+        for (low, high), a, b in zip(self.values, lower, upper, strict=True):
+            low.setText(str(a))
+            high.setText(str(b))
 
     def _bounds_changed(self, *_) -> None:
         if self._updating:
             return
         lower = [lo.value() for _, lo, _ in self.sliders]
         upper = [max(hi.value(), lo.value()) for _, lo, hi in self.sliders]
-        self.model.set_bounds(self.color.currentText(), self.range_index.value(), lower, upper)
+        self.model.set_bounds(self.color.currentText(), self._range(), lower, upper)
+        self._show_values()
         self.refresh()
 
     def refresh(self) -> None:
@@ -173,29 +207,3 @@ def open_tuner(parent, station) -> ColorTuner:
     tuner.show()
     return tuner
 
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m armlab.gui.color_tuner", description=__doc__.splitlines()[0])
-    parser.add_argument("frame_dir")
-    parser.add_argument("--calibration", help="calibration record (default: calibrate from the frame's tags)")
-    parser.add_argument("--colors", default=str(DEFAULT_COLORS_PATH), help="colour file to edit and save")
-    args = parser.parse_args(argv)
-    from armlab.cli.detect import calibration_for
-    from armlab.hardware.frame_folder import load_frame
-
-    app = QApplication.instance() or QApplication(sys.argv[:1])
-    try:
-        frame = load_frame(args.frame_dir)
-        table = load_colors(args.colors) if Path(args.colors).exists() else load_colors()
-        calibration = calibration_for(frame, args.calibration) if np.any(frame.depth) else None
-    except ArmLabError as error:
-        print(f"armlab: {error}", file=sys.stderr)
-        return 1
-    tuner = ColorTuner(table, args.colors, frame, calibration)
-    tuner.refresh()
-    tuner.show()
-    return app.exec()
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -99,8 +99,10 @@ HOMING_OFFSET_LIMIT = 1024
 DEFAULT_MOVING_TIME, DEFAULT_ACCEL_TIME = 2.0, 0.3
 """Interbotix defaults (s); as time-based profile registers Profile_Velocity 2000 ms, Profile_Acceleration 300 ms."""
 MAX_PROFILE_MS = 32737
-MOTION_START, MOTION_LENGTH = 126, 12
-"""The Interbotix joint-state read: Present Current/Load, Velocity, Position (and 2 spare bytes)."""
+JOINT_STATE_REGISTERS = ("Present_Current", "Present_Position")
+JOINT_STATE_SPARE_BYTES = 2
+"""The Interbotix joint-state read: Present Current (Present Load on an XL430), Velocity and Position, and 2 spare
+bytes after them, as ROBOTIS's workbench reads them."""
 
 GRIPPER_PWM_LOWER, GRIPPER_PWM_UPPER = 150, 350
 """Interbotix gripper effort range: PWM = lower + pressure·(upper − lower)."""
@@ -598,7 +600,7 @@ class RX200Driver:
             c.last_error = f"gripper stop failed (retried next cycle): {exc}"
 
     def _read_state(self) -> JointState:
-        data = self.bus.sync_read(STATE_IDS, MOTION_START, MOTION_LENGTH)
+        data = self.bus.sync_read(STATE_IDS, *JOINT_STATE_REGISTERS, spare_bytes=JOINT_STATE_SPARE_BYTES)
         now = self.clock.now()
         efforts, units = [], []
         for sid in STATE_IDS:
@@ -633,8 +635,8 @@ class RX200Driver:
     def _poll_health(self) -> None:
         epoch = self._error_epoch
         try:
-            power = self.bus.sync_read(ALL_IDS, 144, 3)
-            errors = self.bus.sync_read(ALL_IDS, 70, 1)
+            power = self.bus.sync_read(ALL_IDS, "Present_Input_Voltage", "Present_Temperature")
+            errors = self.bus.sync_read(ALL_IDS, "Hardware_Error_Status")
         except ServoError:
             self._counters.health_failures += 1
             return
@@ -693,7 +695,7 @@ class RX200Driver:
             return state.positions.copy()
         if self._thread is not None:
             return self.next_state(timeout=STATE_WAIT_PERIODS * self.state_period).positions.copy()
-        data = self.bus.sync_read(ARM_IDS, 132, 4)
+        data = self.bus.sync_read(ARM_IDS, "Present_Position")
         return np.array([position_to_radians(data[sid]["Present_Position"]) for sid in ARM_IDS])
 
     def check_command(self, q, moving_time: float, accel_time: float) -> np.ndarray:

@@ -179,6 +179,29 @@ def common_register(name: str) -> Register | None:
     return regs[0]
 
 
+def register_span(first: str, last: str) -> tuple[int, int]:
+    """(address, length in bytes) of the run of the control table from register ``first`` to the end of ``last``.
+
+    A name is placed where the models that have it put it (an XL430 has Present_Load where an XM430 has
+    Present_Current), so the run is the same bytes on every model; ValueError when no model has a name, models
+    place it differently or ``last`` ends before ``first`` starts.
+    """
+
+    def place(name: str) -> tuple[int, int]:
+        spans = {(table[name].address, table[name].size) for table in CONTROL_TABLES.values() if name in table}
+        if not spans:
+            raise ValueError(f"no known model has a register {name}")
+        if len(spans) != 1:
+            raise ValueError(f"the models place register {name} differently")
+        return spans.pop()
+
+    start, _ = place(first)
+    address, size = place(last)
+    if address + size <= start:
+        raise ValueError(f"register {last} ends before {first} starts")
+    return start, address + size - start
+
+
 def radians_to_position(angle: float, low: int, high: int) -> int:
     """Goal Position counts for a joint angle in rad (2048 = 0 rad, 4096 counts per turn): the nearest count
     inside the servo's Min/Max Position Limit [``low``, ``high``] (counts), which refuses a goal beyond them."""

@@ -36,6 +36,7 @@ from armlab.hardware.control_table import (
     STATUS_ERRORS,
     Register,
     common_register,
+    register_span,
     table_for,
     to_signed,
     to_unsigned,
@@ -549,11 +550,15 @@ class DynamixelBus:
             raise ServoError(f"{name} is at different addresses on servos {list(ids)}; write them one by one.")
         return spans.pop()
 
-    def sync_read(self, ids: Sequence[int], start: int, length: int) -> dict[int, dict[str, int]]:
-        """One Sync Read of ``length`` bytes from ``start``; per servo, every register of its model inside it.
+    def sync_read(self, ids: Sequence[int], first: str, last: str | None = None, *, spare_bytes: int = 0
+                  ) -> dict[int, dict[str, int]]:
+        """One Sync Read of the registers ``first`` to ``last`` (default: ``first`` alone) and ``spare_bytes``
+        after them (``control_table.register_span``); per servo, every register of its model inside the bytes.
 
         Raises ServoError unless every listed servo answered with a valid packet.
         """
+        start, length = register_span(first, last or first)
+        length += spare_bytes
         ids = tuple(ids)
         for servo_id in ids:
             if servo_id not in self.models:
@@ -581,7 +586,7 @@ class DynamixelBus:
             if result not in _TRANSIENT:
                 break
         if result != sdk.COMM_SUCCESS:
-            raise self._comm_error(None, f"sync read of {length} bytes from {start}", result, ids)
+            raise self._comm_error(None, f"sync read of {first}" + (f" to {last}" if last else ""), result, ids)
         out = {}
         for servo_id in ids:
             data = replies[servo_id]

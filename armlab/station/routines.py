@@ -4,7 +4,8 @@ A routine ``yield``s a ``Wait`` whenever it has to wait (for time to pass, for a
 arm to arrive); the state machine checks the wait on every tick and resumes the routine when it is over. No
 step blocks, so an e-stop is honoured within one tick, and the same routines run headless
 (``StateMachine.run``). A routine reports progress by yielding ``Say(text)``, which waits for nothing. It ends
-by returning a status message, or raises an ``ArmLabError`` whose message the user sees.
+by returning a status message, or raises an ``ArmLabError`` (a ``RoutineError`` subclass for a failure of its
+own) whose message the user sees; the state machine keeps the exception in its ``outcome``.
 """
 
 from __future__ import annotations
@@ -12,13 +13,12 @@ from __future__ import annotations
 from collections.abc import Callable, Generator
 from dataclasses import dataclass
 
-import numpy as np
-
 from armlab.errors import ArmLabError
 
 
 class RoutineError(ArmLabError):
-    """A routine could not go on (a wait timed out, a command failed); the message says which and why."""
+    """A routine could not go on (a wait timed out, a command failed); the message says which and why. A routine
+    that fails in a way of its own raises a subclass, so its caller can tell which failure ended it."""
 
 
 class Wait:
@@ -53,11 +53,13 @@ class Sleep(Wait):
 
 @dataclass
 class Until(Wait):
-    """Wait until ``condition()`` is true; after ``timeout`` s raise RoutineError("``what`` timed out …")."""
+    """Wait until ``condition()`` is true; after ``timeout`` s raise ``error`` (a RoutineError subclass, RoutineError
+    itself by default) with the message "``what`` timed out …"."""
 
     condition: Callable[[], bool]
     timeout: float
     what: str
+    error: type[RoutineError] = RoutineError
     deadline: float | None = None
 
     def over(self, now: float) -> bool:
@@ -66,7 +68,7 @@ class Until(Wait):
         if self.condition():
             return True
         if now > self.deadline:
-            raise RoutineError(f"{self.what} timed out after {self.timeout:.1f} s")
+            raise self.error(f"{self.what} timed out after {self.timeout:.1f} s")
         return False
 
 
@@ -85,22 +87,3 @@ class CommandDone(Wait):
 
 
 Routine = Generator[Wait, None, str | None]
-
-ARRIVAL_TOLERANCE = 0.03
-"""Joint error (rad) at which a move counts as arrived once its moving time has passed."""
-SETTLE_TIMEOUT = 2.0
-"""Extra time (s) a move may take beyond its moving time before the routine reports it."""
-
-
-def move_joints(control, q, moving_time: float, accel_time: float | None = None, clock=None) -> Routine:
-    """Command a joint move and wait until the arm is there (all joints within 0.03 rad) or report it."""
-    accel = moving_time / 4 if accel_time is None else accel_time
-    command = control.move(np.asarray(q, dtype=float), moving_time, accel)
-    yield CommandDone(command)
-    yield Sleep(moving_time * 0.9)
-
-    def arrived() -> bool:
-        state = control.arm.state
-        return state is not None and float(np.max(np.abs(state.positions - q))) < ARRIVAL_TOLERANCE
-
-    yield Until(arrived, moving_time * 0.1 + SETTLE_TIMEOUT, "the move to the target")

@@ -5,13 +5,15 @@ or in a loop by the headless runner — polls the current routine's wait and res
 nothing in a tick blocks on hardware. ``estop()`` acts at once: it e-stops the arm (the torque-off broadcast
 goes out at once, the servos' confirmations follow on the arm's own thread), abandons the routine and stays in
 ``estop`` until the arm is initialised again. Each tick also shows what the arm's thread reports by itself: the
-e-stop's confirmations, a lost serial port being reconnected, and its return.
+e-stop's confirmations, a lost serial port being reconnected, and its return. How the last routine ended — its
+status and the exception that ended it, if any — is kept in ``outcome``.
 """
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from dataclasses import dataclass
 from enum import StrEnum
 
 from armlab.errors import ArmLabError
@@ -40,6 +42,29 @@ Listener = Callable[[str, str], None]
 """Called with (state, status message) whenever either changes."""
 
 
+def display_name(state: str) -> str:
+    """A state's name for people when it is given none: "click_grab" → "Click grab"."""
+    return str(state).replace("_", " ").capitalize()
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How a routine ended: the ``state`` it ran in, the ``status`` it left, the exception that ended it
+    (``error``: an ArmLabError it raised, or any other exception of a crash; None otherwise), and whether it was
+    ``stopped`` before its end (Stop, an e-stop, another routine started, ``run``'s timeout, or refused to start
+    during an e-stop)."""
+
+    state: str
+    status: str
+    error: Exception | None = None
+    stopped: bool = False
+
+    @property
+    def ok(self) -> bool:
+        """The routine ran to its end and returned."""
+        return self.error is None and not self.stopped
+
+
 class StateMachine:
     """Runs one routine at a time for the station; thread-compatible only from its owner's thread, except
     ``estop`` which may be called from any thread."""
@@ -51,20 +76,24 @@ class StateMachine:
         self.status: str = "Idle — waiting for input"
         self._routine: Routine | None = None
         self._wait: Wait | None = None
+        self.title = display_name(self.state)
+        """The state's name for people (an event's title, with its apostrophe), as ``start`` was given it."""
         self._listeners: list[Listener] = []
         self._estop_reason = ""
         self._arm_news = ("", "")
         """The arm's (e-stop status, link status) as last shown."""
+        self.outcome: Outcome | None = None
+        """How the last routine ended; None while one runs or before the first."""
 
     # --- observers ------------------------------------------------------------------------------------------
 
     def subscribe(self, listener: Listener) -> None:
         self._listeners.append(listener)
 
-    def _set(self, state: str | None = None, status: str | None = None) -> None:
+    def _set(self, state: str | None = None, status: str | None = None, title: str = "") -> None:
         changed = False
-        if state is not None and state != self.state:
-            self.state, changed = state, True
+        if state is not None and (state, title or display_name(state)) != (self.state, self.title):
+            self.state, self.title, changed = state, title or display_name(state), True
         if status is not None and status != self.status:
             self.status, changed = status, True
         if changed:
@@ -81,23 +110,33 @@ class StateMachine:
     def busy(self) -> bool:
         return self._routine is not None
 
-    def start(self, state: str, routine: Routine | None, status: str) -> bool:
-        """Switch to ``state`` running ``routine`` (None: just the state, e.g. manual). Refused (False) during an
-        e-stop unless the state is ``initialize``; a running routine is abandoned first."""
+    def start(self, state: str, routine: Routine | None, status: str, title: str = "") -> bool:
+        """Switch to ``state`` running ``routine`` (None: just the state, e.g. manual), shown to people as
+        ``title`` (default ``display_name(state)``). Refused (False) during an e-stop unless the state is
+        ``initialize`` (``outcome`` then records the routine as stopped); a running routine is abandoned first,
+        and the log says so."""
         state = str(state)
+        title = title or display_name(state)
         if self.state == State.ESTOP and state != State.INITIALIZE:
-            self._set(status="E-stop is on: initialise the arm first")
+            refused = "E-stop is on: initialise the arm first"
+            if routine is not None:
+                self.outcome = Outcome(state, refused, stopped=True)
+            self._set(status=refused)
             return False
-        self._abandon()
+        if self._routine is not None:
+            log.info("%s abandoned: %s started", self.title, title)
+        self._abandon(status)
         self._routine, self._wait = routine, None
-        self._set(state, status)
+        if routine is not None:
+            self.outcome = None
+        self._set(state, status, title)
         return True
 
     def stop(self, status: str = "Stopped — idle") -> None:
         """Abandon the current routine (not an e-stop: the arm keeps its torque and holds where it is)."""
         if self.state == State.ESTOP:
             return
-        self._abandon()
+        self._abandon(status)
         self.control.cancel_pending("stopped")
         self._set(str(State.IDLE), status)
 
@@ -107,9 +146,10 @@ class StateMachine:
         GUI's thread, which must never wait for the bus) from the arm's e-stop thread; the status then follows the
         servos' confirmations (``tick``)."""
         self.control.estop(wait=wait)
-        self._abandon()
         self._estop_reason = reason
-        self._set(str(State.ESTOP), self._estop_message())
+        message = self._estop_message()
+        self._abandon(message)
+        self._set(str(State.ESTOP), message)
 
     def _estop_message(self) -> str:
         arm = self.control.arm
@@ -147,22 +187,28 @@ class StateMachine:
                 wait = routine.send(None)
             self._wait = wait
         except StopIteration as end:
-            self._routine, self._wait = None, None
-            self._set(None if self.state == State.MANUAL else str(State.IDLE), end.value or "Done — idle")
+            self._end(None if self.state == State.MANUAL else str(State.IDLE), end.value or "Done — idle")
         except ArmLabError as error:
             log.info("routine in state %s stopped: %s", self.state, error)
-            self._routine, self._wait = None, None
-            self._set(str(State.IDLE), f"{self.state.replace('_', ' ').capitalize()} failed: {error}")
+            self._end(str(State.IDLE), f"{self.title} failed: {error}", error)
         except Exception as error:  # never let a routine bug take the station down
             log.exception("routine in state %s crashed", self.state)
-            self._routine, self._wait = None, None
-            self._set(str(State.IDLE), f"Internal error in {self.state}: {error} (details in the log)")
+            self._end(str(State.IDLE), f"Internal error in {self.state}: {error} (details in the log)", error)
+
+    def _end(self, state: str | None, status: str, error: Exception | None = None) -> None:
+        """The routine has ended (returned, or raised ``error``): record its outcome, go to ``state`` with
+        ``status``."""
+        self._routine, self._wait = None, None
+        self.outcome = Outcome(self.state, status, error)
+        self._set(state, status)
 
     def run(self, state: str, routine: Routine, status: str = "", timeout: float = 600.0,
-            tick_period: float = 0.005) -> str:
-        """Run ``routine`` in ``state`` to its end on this thread (headless use), ticking every ``tick_period``
-        s of clock time; returns the final status. After ``timeout`` s of clock time it is abandoned."""
-        if not self.start(state, routine, status or state.replace("_", " ").capitalize()):
+            tick_period: float = 0.005, title: str = "") -> str:
+        """Run ``routine`` in ``state`` (shown as ``title``, as for ``start``) to its end on this thread
+        (headless use), ticking every ``tick_period`` s of clock time; returns the final status (how it ended is in
+        ``outcome``). After ``timeout`` s of clock time it is abandoned."""
+        title = title or display_name(state)
+        if not self.start(state, routine, status or title, title):
             return self.status
         deadline = self.clock.now() + timeout
         while self.busy:
@@ -173,7 +219,9 @@ class StateMachine:
             self.clock.sleep(tick_period)
         return self.status
 
-    def _abandon(self) -> None:
+    def _abandon(self, status: str) -> None:
+        """Close the running routine, if any, recording it as stopped with ``status``."""
         if self._routine is not None:
             self._routine.close()
+            self.outcome = Outcome(self.state, status, stopped=True)
         self._routine, self._wait = None, None

@@ -1,5 +1,5 @@
 """The station's parts, built once at start-up: the arm, its control thread, the camera, the state machine,
-the calibration in force, block perception, and — in simulation — the workcell they run on.
+the calibration in force, block perception, the planner, and — in simulation — the workcell they run on.
 
 ``build_simulated_station`` starts the built-in workcell (virtual servos over a pty, the world, the rendered
 camera) and drives it through the same driver and camera interface as the hardware; ``build_hardware_station``
@@ -19,6 +19,7 @@ from armlab.errors import ArmLabError
 from armlab.files import write_json_atomic
 from armlab.hardware.arm import RX200Driver
 from armlab.hardware.camera import Camera
+from armlab.planning.planner import Planner, PlannerParts
 from armlab.station.arm_control import ArmControl
 from armlab.station.perception import COLORS_FILE, Perception
 from armlab.station.statemachine import StateMachine
@@ -49,11 +50,14 @@ class Station:
     """Two workers for slow work, made on the station's clock when the station is assembled."""
     perception: Perception = field(init=False)
     """Block detection with the station's board and colour table, on the calibration in force."""
+    planner: Planner = field(init=False)
+    """The station's pick and place (click to grab and place), keeping what it holds and has learned."""
 
     def __post_init__(self):
         if self.jobs is None:
             self.jobs = self.clock.executor(2, "job")
         self.perception = Perception(lambda: self.calibration, self.data_dir / COLORS_FILE, self.board)
+        self.planner = Planner(PlannerParts.of(self))
 
     @property
     def simulated(self) -> bool:
@@ -144,7 +148,7 @@ def build_simulated_station(data_dir, scene=(), seed: int = 0, pace: float | Non
     from armlab.sim_clock import SimClock
 
     clock = SimClock(pace)
-    workcell = Workcell(clock=clock, scene=scene, imperfections=imperfections, seed=seed).start()
+    workcell = Workcell(clock=clock, scene=scene, imperfections=imperfections, seed=seed, board=board).start()
     try:
         arm = RX200Driver(workcell.port_name, clock).start()
     except BaseException:

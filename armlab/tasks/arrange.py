@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import math
 
+from armlab.block_sizes import CUBE_EDGE_MM
 from armlab.errors import ArmLabError
 from armlab.planning.motion import set_gripper
-from armlab.planning.planner import EDGE_MM, Planner
-from armlab.station.routines import Routine
+from armlab.planning.planner import Planner
+from armlab.station.routines import Routine, Say
 from armlab.tasks.layouts import Slot
 from armlab.vision.blocks import Block
 
@@ -31,7 +32,7 @@ ARRANGE_PASSES = 2
 def holds(slot: Slot, block) -> bool:
     """True when ``block`` (a detection) sits on ``slot`` with its size and colour, at its level; a block of
     the slot's own colour also lower (a stack short of a block, one not found, grows on without a gap)."""
-    above = block.z - slot.support_z - EDGE_MM[slot.size]
+    above = block.z - slot.support_z - CUBE_EDGE_MM[slot.size]
     return (block.size == slot.size and (slot.color is None or block.color == slot.color)
             and math.hypot(block.x - slot.x, block.y - slot.y) < SLOT_RADIUS_MM
             and (abs(above) < LEVEL_TOLERANCE_MM or (slot.color is not None and above < 0.0)))
@@ -39,7 +40,7 @@ def holds(slot: Slot, block) -> bool:
 
 def filled(planner: Planner, slot: Slot) -> bool:
     """True when the slot's block is seen, or (hidden under it) a block is seen higher up on the same spot."""
-    top = slot.support_z + EDGE_MM[slot.size]
+    top = slot.support_z + CUBE_EDGE_MM[slot.size]
     return any(holds(slot, b) or (math.hypot(b.x - slot.x, b.y - slot.y) < SLOT_RADIUS_MM
                                   and b.z > top + LEVEL_TOLERANCE_MM) for b in planner.scene.blocks)
 
@@ -48,7 +49,7 @@ def _support(planner: Planner, slot: Slot) -> float:
     """The surface (mm) a stacked slot's block goes on: the top of the stack as measured, unless something
     stands higher than the slot's level (it is then cleared first); a stack short of a block (one not found)
     so grows on from the block that is there, without a gap."""
-    measured = planner.surface_at(slot.x, slot.y, SLOT_RADIUS_MM)
+    measured = planner.scene.surface_at(slot.x, slot.y, SLOT_RADIUS_MM)
     return measured if slot.level and measured < slot.support_z + LEVEL_TOLERANCE_MM else slot.support_z
 
 
@@ -63,38 +64,38 @@ def unstack(planner: Planner, spare, deadline: float, keep=()) -> Routine:
     and the others are taken apart; ``arrange`` then reports what is missing."""
     failed: list[Block] = []
     for _ in range(UNSTACK_MOVES):
-        if planner.station.clock.now() > deadline:
+        if planner.parts.clock.now() > deadline:
             return
         busy = _serving(planner, keep)
         kinds = {(f.color, f.size) for f in failed}
         stuck = failed + [b for b in planner.scene.blocks if (b.color, b.size) in kinds]
         stacked = [b for i, b in enumerate(planner.scene.blocks)
-                   if i not in busy and b.z > EDGE_MM[b.size] + LEVEL_TOLERANCE_MM
+                   if i not in busy and b.z > CUBE_EDGE_MM[b.size] + LEVEL_TOLERANCE_MM
                    and all(math.hypot(b.x - s.x, b.y - s.y) > STUCK_RADIUS_MM for s in stuck)
                    and (b.color, b.size) not in kinds]
         if not stacked:
             return
         top = max(stacked, key=lambda b: b.z)
-        spot = planner.free_spot(top.size, spare)
-        planner.station.machine.say(f"Unstacking the {top.color} {top.size} block")
+        spot = planner.scene.free_spot(top.size, spare)
+        yield Say(f"Unstacking the {top.color} {top.size} block")
         try:
             yield from planner.transfer(top, *spot, support_z=0.0, spare_spots=spare)
         except ArmLabError as error:
-            planner.station.machine.say(f"Unstacking the {top.color} block failed: {error}; leaving it")
+            yield Say(f"Unstacking the {top.color} block failed: {error}; leaving it")
             failed.append(top)
             yield from recover(planner, spare)
-    planner.station.machine.say(f"Unstacking stopped after {UNSTACK_MOVES} moves")
+    yield Say(f"Unstacking stopped after {UNSTACK_MOVES} moves")
 
 
 def recover(planner: Planner, spare) -> Routine:
     """After a failed transfer: set down anything still held (or let go of it), then look again."""
     if planner.held is not None:
         try:
-            yield from planner.place(*planner.free_spot(planner.held.size, spare), 0.0)
+            yield from planner.place(*planner.scene.free_spot(planner.held.size, spare), 0.0)
         except ArmLabError as error:
-            planner.station.machine.say(f"could not set the block aside ({error}); letting go")
+            yield Say(f"could not set the block aside ({error}); letting go")
             planner.held = None
-            yield from set_gripper(planner.station, "open")
+            yield from set_gripper(planner.parts, "open")
     yield from planner.look()
 
 
@@ -108,7 +109,7 @@ def arrange(planner: Planner, slots: list[Slot], spare, deadline: float, finger_
     status = ""
     for _ in range(ARRANGE_PASSES):
         status = yield from _fill(planner, slots, spare, deadline, finger_yaw, precision_mm, confirm)
-        if all(filled(planner, s) for s in slots) or planner.station.clock.now() > deadline:
+        if all(filled(planner, s) for s in slots) or planner.parts.clock.now() > deadline:
             break
     return status
 
@@ -116,7 +117,7 @@ def arrange(planner: Planner, slots: list[Slot], spare, deadline: float, finger_
 def _fill(planner: Planner, slots: list[Slot], spare, deadline: float, finger_yaw, precision_mm, confirm
           ) -> Routine:
     """One pass of ``arrange`` over the slots; returns its status line."""
-    clock = planner.station.clock
+    clock = planner.parts.clock
     missing, failed, unseen = [], [], 0
     for n, slot in enumerate(slots):
         if clock.now() > deadline:
@@ -133,7 +134,7 @@ def _fill(planner: Planner, slots: list[Slot], spare, deadline: float, finger_ya
                 missing.append(f"{slot.color} {slot.size}")
             continue
         block = min(candidates, key=lambda b: math.hypot(b.x - slot.x, b.y - slot.y) + b.z * -2.0)
-        planner.station.machine.say(f"Moving the {block.color} {block.size} block to slot {n + 1}/{len(slots)}")
+        yield Say(f"Moving the {block.color} {block.size} block to slot {n + 1}/{len(slots)}")
         try:
             yield from planner.transfer(block, slot.x, slot.y, _support(planner, slot), finger_yaw, spare,
                                         precision_mm=precision_mm, confirm=confirm)

@@ -12,10 +12,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 
+from armlab.block_sizes import CUBE_EDGE_MM
 from armlab.errors import ArmLabError, RouteBlockedError, UnreachableError
 from armlab.kinematics.geometry import HOME
-from armlab.planning.planner import EDGE_MM, GRASP_DEPTH_MM, RELEASE_CLEARANCE_MM, Planner, straight_approach
-from armlab.station.routines import Routine, Sleep
+from armlab.planning.approach import GRASP_DEPTH_MM, RELEASE_CLEARANCE_MM, straight_approach
+from armlab.planning.planner import Planner, PlannerParts
+from armlab.planning.scene import Scene
+from armlab.station.routines import Routine, Say, Sleep
 from armlab.tasks import scoring
 from armlab.tasks.arrange import arrange, recover, unstack
 from armlab.tasks.layouts import RAINBOW, SORT_LARGE, SORT_SMALL, Slot, buffer_spots, line, rainbow, stack
@@ -79,23 +82,25 @@ SMALL_LINE = LineSpec((220.0, 200.0, 240.0, 180.0), -105.0, 42.0, "small", 160.0
 
 @dataclass(frozen=True)
 class Event:
-    """One competition event: title, levels, time limit (s) and its routine(station, level)."""
+    """One competition event: title, levels, time limit (s), its routine(station, level) and its rules in one
+    line for people (``reference/armlab.md`` §5)."""
 
     title: str
     levels: tuple[int, ...]
     time_limit_s: float
     routine: Callable[[object, int], Routine]
+    rules: str
 
 
 @cache
 def tower_limit(x: float = TOWER_SPOT[0], y: float = TOWER_SPOT[1]) -> int:
     """Blocks in the highest tower the arm can build at (x, y): one more than the tallest tower whose top a
     large block can still be set on by any pitch from straight down to horizontal (IK)."""
-    hold = EDGE_MM["large"] - GRASP_DEPTH_MM["large"] + RELEASE_CLEARANCE_MM
+    hold = CUBE_EDGE_MM["large"] - GRASP_DEPTH_MM["large"] + RELEASE_CLEARANCE_MM
     n = 0
     while True:
         try:
-            straight_approach(x, y, (n + 1) * EDGE_MM["large"] + hold, math.atan2(y, x) + math.pi / 2, HOME)
+            straight_approach(x, y, (n + 1) * CUBE_EDGE_MM["large"] + hold, math.atan2(y, x) + math.pi / 2, HOME)
         except UnreachableError:
             return n + 1
         n += 1
@@ -106,7 +111,9 @@ def _seen(planner: Planner, size: str) -> list[str]:
 
 
 def _begin(station) -> Routine:
-    planner = Planner(station)
+    """A fresh planner for one event (nothing seen, held or learned yet) after its first look, and the clock's
+    time then (s)."""
+    planner = Planner(PlannerParts.of(station))
     yield from planner.look()
     return planner, station.clock.now()
 
@@ -221,13 +228,14 @@ def _usable(planner: Planner, tower, blocked) -> list:
             and all(math.hypot(b.x - x, b.y - y) > 20 for x, y in blocked)]
 
 
-def _feed(station, planner: Planner, hand: bool = False) -> None:
-    """Have the next large block set down on a free feed spot: in simulation by the workcell's team member
-    (``feed_block``; with ``hand``, under a hand that reaches in and withdraws), otherwise by asking the user."""
-    spot = planner.free_spot("large", FEED_SPOTS)
+def _feed(station, scene: Scene, hand: bool = False) -> Routine:
+    """Have the next large block set down on a spot of ``FEED_SPOTS`` free in ``scene``: in simulation by the
+    workcell's team member (``feed_block``; with ``hand``, under a hand that reaches in and withdraws), otherwise
+    by asking the user."""
+    spot = scene.free_spot("large", FEED_SPOTS)
     feed_block = getattr(station.workcell, "feed_block", None)
     if feed_block is None:
-        station.machine.say(f"To the sky: set a large block down at x = {spot[0]:.0f}, y = {spot[1]:.0f} mm")
+        yield Say(f"To the sky: set a large block down at x = {spot[0]:.0f}, y = {spot[1]:.0f} mm")
     else:
         feed_block(spot, hand)
 
@@ -253,8 +261,8 @@ def _fed_block(station, planner: Planner, tower, blocked) -> Routine:
                     and math.hypot(d.x - tower[0], d.y - tower[1]) > TOWER_CLEARANCE_MM]
         if (loose and not reaching) or station.clock.now() > waited_until:
             return loose if not reaching else []
-        station.machine.say("To the sky: waiting for the hand to leave the board" if reaching
-                            else "To the sky: waiting for the next block")
+        yield Say("To the sky: waiting for the hand to leave the board" if reaching
+                  else "To the sky: waiting for the next block")
         yield Sleep(FEED_LOOK_S)
 
 
@@ -265,7 +273,7 @@ def to_the_sky(station, level: int, hand: bool = True) -> Routine:
     it to leave the board."""
     planner, start = yield from _begin(station)
     tower = _tower_spot(planner)
-    planner.reserved.append((*tower, TOWER_CLEARANCE_MM))
+    planner.scene.reserved.append((*tower, TOWER_CLEARANCE_MM))
     spare = buffer_spots(keep_out=[(*tower, TOWER_CLEARANCE_MM)])
     limit = tower_limit(*tower)
     deadline = start + EVENTS["to_the_sky"].time_limit_s
@@ -273,10 +281,10 @@ def to_the_sky(station, level: int, hand: bool = True) -> Routine:
     while failures <= SKY_RETRIES:
         if station.clock.now() > deadline:
             return f"time is up with a tower of {height}"
-        top = planner.block_at(*tower, radius=30.0)
+        top = planner.scene.block_at(*tower, radius=30.0)
         if top is not None and height:
             tower = (top.x, top.y)  # follow the tower where it stands
-        seen = round(planner.surface_at(*tower, radius=20.0) / EDGE_MM["large"])
+        seen = round(planner.scene.surface_at(*tower, radius=20.0) / CUBE_EDGE_MM["large"])
         if seen < height - 1:
             return f"tower of {height} blocks: the camera now sees {seen}, so nothing more is put on it"
         height = seen
@@ -284,16 +292,16 @@ def to_the_sky(station, level: int, hand: bool = True) -> Routine:
             return f"tower of {height} blocks, the arm's limit"
         loose = _usable(planner, tower, blocked)
         if not loose:
-            _feed(station, planner, hand)
+            yield from _feed(station, planner.scene, hand)
             loose = yield from _fed_block(station, planner, tower, blocked)
         if not loose:
             return f"tower of {height}: no more blocks"
         block = max(loose, key=lambda b: math.hypot(b.x - tower[0], b.y - tower[1]))
-        station.machine.say(f"To the sky: block {height + 1} of {limit}")
+        yield Say(f"To the sky: block {height + 1} of {limit}")
         try:
-            yield from planner.transfer(block, *tower, height * EDGE_MM["large"], spare_spots=spare)
+            yield from planner.transfer(block, *tower, height * CUBE_EDGE_MM["large"], spare_spots=spare)
         except ArmLabError as error:
-            station.machine.say(f"To the sky: {error}; going on")
+            yield Say(f"To the sky: {error}; going on")
             refused = isinstance(error, RouteBlockedError)  # nothing moved
             if refused and planner.held is None:
                 blocked.append((block.x, block.y))  # the tower stands in its way: use the others
@@ -306,12 +314,23 @@ def to_the_sky(station, level: int, hand: bool = True) -> Routine:
 
 
 EVENTS = {
-    "pick_n_sort": Event("Pick 'n sort!", (1, 2, 3), 180.0, pick_n_sort),
-    "sort_n_stack": Event("Sort 'n stack!", (1, 2, 3), 180.0, sort_n_stack),
-    "pick_n_stack": Event("Pick 'n stack!", (1, 2, 3), 120.0, pick_n_stack),
-    "line_em_up": Event("Line 'em up!", (1, 2, 3), 600.0, line_em_up),
-    "stack_em_high": Event("Stack 'em high!", (1, 2, 3), 600.0, stack_em_high),
-    "to_the_sky": Event("To the sky!", (1,), 600.0, to_the_sky),
+    "pick_n_sort": Event("Pick 'n sort!", (1, 2, 3), 180.0, pick_n_sort,
+                         "blocks into y < 0, small to the left, large to the right: +30 a block, +10×level when "
+                         "all are in within the time"),
+    "sort_n_stack": Event("Sort 'n stack!", (1, 2, 3), 180.0, sort_n_stack,
+                          "as Pick 'n sort; from level 2 one rainbow stack a size, red at the bottom; level 3: +90 "
+                          "with the distractors untouched"),
+    "pick_n_stack": Event("Pick 'n stack!", (1, 2, 3), 120.0, pick_n_stack,
+                          "stacks three high on the AprilTags: +40 a block, +20×level when all are stacked within "
+                          "the time"),
+    "line_em_up": Event("Line 'em up!", (1, 2, 3), 600.0, line_em_up,
+                        "rainbow lines, centres within 3 cm of straight, under 30 cm, one a size from level 2: +30 a "
+                        "block in place, +20 a neat line; level 3: +100 with the distractors untouched"),
+    "stack_em_high": Event("Stack 'em high!", (1, 2, 3), 600.0, stack_em_high,
+                           "rainbow stacks, red at the bottom, one a size from level 2; level 3: small, and arches on "
+                           "semicircles as a rectangle: 10, 20, 30… a block, +40 a full stack"),
+    "to_the_sky": Event("To the sky!", (1,), 600.0, to_the_sky,
+                        "one tower of large blocks, as high as the arm can reach: 10, 20, 30… a block"),
 }
 
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from armlab.block_sizes import CUBE_EDGE_MM
 from armlab.board import DEFAULT_BOARD, in_mount_area
-from armlab.planning.planner import EDGE_MM
 
 RAINBOW = ("red", "orange", "yellow", "green", "blue", "purple")
 REACH = (150.0, 330.0)
@@ -34,7 +34,7 @@ class Slot:
     @property
     def support_z(self) -> float:
         """Height (mm) of the surface the block rests on, for a stack of equal blocks."""
-        return self.level * EDGE_MM[self.size]
+        return self.level * CUBE_EDGE_MM[self.size]
 
 
 def rainbow(colors) -> list[str]:

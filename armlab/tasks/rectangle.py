@@ -14,13 +14,13 @@ import math
 
 from armlab.errors import ArmLabError
 from armlab.planning.planner import Planner
-from armlab.station.routines import Routine
+from armlab.station.routines import Routine, Say
 from armlab.tasks.layouts import RAINBOW
 
 
 def order(planner: Planner) -> list[tuple[str, str]]:
     """(kind, colour) of the pieces seen, bottom up: semicircles and arches alternately, each in rainbow order."""
-    by_kind = {kind: sorted((p.color for p in planner.pieces(kind)), key=RAINBOW.index)
+    by_kind = {kind: sorted((p.color for p in planner.scene.pieces(kind)), key=RAINBOW.index)
                for kind in ("semicircle", "arch")}
     sequence = []
     for semicircle, arch in zip(by_kind["semicircle"], by_kind["arch"], strict=False):
@@ -31,17 +31,17 @@ def order(planner: Planner) -> list[tuple[str, str]]:
 def build_rectangle(planner: Planner, x: float, y: float, spare, deadline: float) -> Routine:
     """Stack the arches and semicircles seen at (x, y) mm; returns a status line. Stops (saying why) when a
     piece is not found, cannot be placed, or the clock passes ``deadline`` (s)."""
-    station = planner.station
+    clock = planner.parts.clock
     yield from planner.look()
     sequence = order(planner)
     fingers, support, done = math.atan2(y, x) + math.pi / 2.0, 0.0, 0
     for kind, color in sequence:
-        if station.clock.now() > deadline:
+        if clock.now() > deadline:
             return f"time is up with {done} arches and semicircles stacked"
-        found = planner.find(color, "large", near=(x, y), kind=kind)
+        found = planner.scene.find(color, "large", near=(x, y), kind=kind)
         if found is None:
             return f"the {color} {kind} is no longer seen; {done} arches and semicircles stacked"
-        station.machine.say(f"rectangle: the {color} {kind}, piece {done + 1} of {len(sequence)}")
+        yield Say(f"rectangle: the {color} {kind}, piece {done + 1} of {len(sequence)}")
         try:
             placed = yield from planner.transfer(found, x, y, support, fingers, spare_spots=spare)
         except ArmLabError as error:

@@ -3,17 +3,18 @@ the camera (s of clock time)."""
 
 from __future__ import annotations
 
-from armlab.station.routines import Routine, RoutineError, Until
-from armlab.tasks.basic import calibrate_camera, initialize
+from armlab.station.routines import Routine, Until
+from armlab.tasks.basic import NoCameraFrameError, calibrate_camera, initialize
+
+FIRST_FRAME_TIMEOUT = 10.0
+"""Longest time (s) to wait for the camera's first frame."""
 
 
 def start_up(station) -> Routine:
-    """Initialise the arm, wait for a camera frame, calibrate the camera; returns a status message."""
-    message = yield from initialize(station)
-    if "failed" in message:
-        raise RoutineError(message)
-    yield Until(lambda: station.camera.latest() is not None, 10.0, "the first camera frame")
-    message = yield from calibrate_camera(station)
-    if station.calibration is None:
-        raise RoutineError(message)
-    return message
+    """Initialise the arm, wait for a camera frame, calibrate the camera; returns the calibration's status message.
+    Raises InitializeError, NoCameraFrameError or CalibrationFailedError (``armlab.tasks.basic``) for the step
+    that failed."""
+    yield from initialize(station)
+    yield Until(lambda: station.camera.latest() is not None, FIRST_FRAME_TIMEOUT, "the first camera frame",
+                NoCameraFrameError)
+    return (yield from calibrate_camera(station))

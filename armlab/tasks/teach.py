@@ -1,5 +1,5 @@
 """Teach and repeat: guide the arm by hand with the torque off, record joint waypoints with the gripper state,
-save and load them, and replay them N times (joint angles rad, speeds rad/s).
+save and load them, and replay them N times (joint angles rad, times s).
 
 Files are JSON ``{"format": "armlab-waypoints", "version": 1, "waypoints": [{"joints": [5 rad],
 "gripper": "open" | "closed"}, …]}``, written atomically. A file is read only up to ``MAX_FILE_BYTES``; each
@@ -18,15 +18,13 @@ from armlab.file_reading import MB, read_json
 from armlab.files import write_json_atomic
 from armlab.json_values import array, choice, joint_angles, mapping
 from armlab.planning.motion import current_joints, move_to, set_gripper, torque
-from armlab.station.routines import Routine
+from armlab.station.routines import Routine, Say, Sleep
 
 FORMAT, VERSION = "armlab-waypoints", 1
 GRIPPER_STATES = ("open", "closed")
 WAYPOINT_KEYS = ("joints", "gripper")
 MAX_FILE_BYTES = MB
 """Largest waypoint file read: some 8000 waypoints of about 120 bytes, loaded in a fraction of a second."""
-DEFAULT_MAX_SPEED = 1.0
-"""Replay speed of the joint moving most between waypoints (rad/s)."""
 
 
 @dataclass(frozen=True)
@@ -110,9 +108,11 @@ def start_teaching(station) -> Routine:
     return "Torque off: guide the arm and record waypoints"
 
 
-def repeat(station, waypoints, cycles: int = 1, max_speed: float = DEFAULT_MAX_SPEED) -> Routine:
-    """Replay ``waypoints`` ``cycles`` times: each move timed by its largest joint displacement at ``max_speed``
-    rad/s; the gripper is switched only where the recorded state changes."""
+def repeat(station, waypoints, cycles: int, moving_time_s: float) -> Routine:
+    """Replay ``waypoints`` ``cycles`` times, each move to the next waypoint taking ``moving_time_s`` s (longer
+    where that would drive a joint past its share of its speed limit); the next step waits until the whole
+    moving time has passed, as the lab's replay does, so the gripper acts once the arm has run its move. The
+    gripper is switched only where the recorded state changes."""
     waypoints = list(waypoints)
     if not waypoints:
         return "Nothing to repeat: record some waypoints first"
@@ -121,8 +121,10 @@ def repeat(station, waypoints, cycles: int = 1, max_speed: float = DEFAULT_MAX_S
     gripper = None
     for cycle in range(cycles):
         for i, waypoint in enumerate(waypoints):
-            station.machine.say(f"Repeat: cycle {cycle + 1}/{cycles}, waypoint {i + 1}/{len(waypoints)}")
-            yield from move_to(station, waypoint.joints, max_speed)
+            yield Say(f"Repeat: cycle {cycle + 1}/{cycles}, waypoint {i + 1}/{len(waypoints)}")
+            started = station.clock.now()
+            yield from move_to(station, waypoint.joints, min_time=moving_time_s)
+            yield Sleep(max(0.0, started + moving_time_s - station.clock.now()))
             if waypoint.gripper != gripper:
                 yield from set_gripper(station, waypoint.gripper)
                 gripper = waypoint.gripper

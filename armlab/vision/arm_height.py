@@ -68,18 +68,17 @@ def height_error(frame, cal: Calibration) -> float | None:
         return None
     solids = arm_solids(np.asarray(frame.joints, float), 30.0 if frame.gripper_mm is None else frame.gripper_mm)
     depth_mm = frame.depth.astype(np.float64) * frame.depth_scale * 1000.0
-    to_camera = cal.T_camera_world[2, :3]
     faces = []
     for solid in solids:
         face = _upward_face(solid) if solid.name in MEASURED_PARTS else None
         if face is None:
             continue
         corners, normal = face
-        face_depth = float(np.max(corners @ to_camera + cal.T_camera_world[2, 3]))
+        face_depth = float(np.max(cal.camera_depth(corners)))
         nearer = np.zeros((cal.height, cal.width), np.uint8)
         for other in solids:
             points = solid_points(other)
-            if other is not solid and float(np.min(points @ to_camera + cal.T_camera_world[2, 3])) < face_depth:
+            if other is not solid and float(np.min(cal.camera_depth(points))) < face_depth:
                 nearer |= _silhouette(cal, points)
         faces.append((corners, normal, _silhouette(cal, corners), nearer))
     for margin in NEARER_MARGINS_PX:

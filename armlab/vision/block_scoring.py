@@ -13,6 +13,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from armlab.kinematics.transforms import invert
+from armlab.vision.camera_model import project_world
+
 MATCH_RADIUS_MM = 15.0
 
 
@@ -47,15 +50,16 @@ def column_tops(objects, visible_ids=None) -> list[TruthTop]:
     return tops
 
 
-def yaw_error_deg(detected_deg: float, true_rad: float) -> float:
-    """Difference of two yaws modulo 90° (deg, 0–45)."""
-    d = (detected_deg - math.degrees(true_rad)) % 90.0
+def yaw_error_deg(detected: float, true: float) -> float:
+    """Difference (deg, 0–45) of two yaws (rad) modulo 90°."""
+    d = (math.degrees(detected) - math.degrees(true)) % 90.0
     return min(d, 90.0 - d)
 
 
 @dataclass(frozen=True)
 class Match:
-    """A detected block and the truth it matched (None: a false positive), with its errors."""
+    """A detected block and the truth it matched (None: a false positive), with its errors (mm; yaw in degrees,
+    as reports give it)."""
 
     block: object
     truth: TruthTop | None
@@ -82,7 +86,7 @@ def match_blocks(blocks, tops: list[TruthTop]) -> tuple[list[Match], list[TruthT
         b, t = blocks[i], tops[j]
         error = np.array([b.x - t.obj.x, b.y - t.obj.y, b.z - t.obj.top])
         matches.append(Match(b, t, float(np.linalg.norm(error)), float(np.linalg.norm(error[:2])),
-                             yaw_error_deg(b.yaw_deg, t.obj.yaw)))
+                             yaw_error_deg(b.yaw, t.obj.yaw)))
     matches += [Match(b, None) for i, b in enumerate(blocks) if i not in used_b]
     return matches, [t for j, t in enumerate(tops) if j not in used_t]
 
@@ -91,9 +95,7 @@ def top_face_visible(obj, result, label: int, share: float = 0.9) -> bool:
     """True when at least ``share`` of the pixels of the object's top face, projected with the true (undistorted)
     camera of a render ``result`` (K, T_world_camera, labels), carry the object's ``label`` (not the arm's)."""
     poly = np.column_stack([obj.footprint, np.full(len(obj.footprint), obj.top)])
-    T = np.linalg.inv(result.T_world_camera)
-    cam = poly @ T[:3, :3].T + T[:3, 3]
-    uv = (cam[:, :2] / cam[:, 2:3]) @ np.diag([result.K[0, 0], result.K[1, 1]]) + result.K[:2, 2]
+    uv = project_world(poly, invert(result.T_world_camera), result.K, None)
     mask = np.zeros(result.labels.shape, np.uint8)
     cv2.fillConvexPoly(mask, np.round(uv).astype(np.int32), 1)
     inside = result.labels[mask > 0]

@@ -2,7 +2,7 @@
 
 ``BlockTracker.update(detections)`` matches each new block to the nearest track of the previous frames (within
 ``match_mm`` in x, y and z), moves the track's position and yaw a share ``alpha`` of the way toward the new
-measurement (yaw on the circle of period 90°), and keeps its colour, size and stack level until another value
+measurement (yaw on the circle of period π/2), and keeps its colour, size and stack level until another value
 has been seen in ``switch_frames`` consecutive frames. A block that jumps more than ``match_mm`` starts a new
 track (it was moved); tracks unseen for ``max_missed`` frames are dropped. Only blocks seen in the current frame
 are returned; distractors pass through unchanged. Not thread-safe: one tracker per camera thread.
@@ -25,14 +25,15 @@ class _Track:
     missed: int = 0
 
 
-def _blend_yaw(old_deg: float, new_deg: float, alpha: float) -> float:
-    """Move ``old_deg`` a share ``alpha`` toward ``new_deg`` on the 90°-periodic circle; result in (−45, 45]."""
-    delta = (new_deg - old_deg + 45.0) % 90.0 - 45.0
-    return -((-(old_deg + alpha * delta) + 45.0) % 90.0 - 45.0)
+def _blend_yaw(old: float, new: float, alpha: float) -> float:
+    """Move yaw ``old`` a share ``alpha`` toward ``new`` (rad) on the circle of period π/2; result in
+    (−π/4, π/4]."""
+    delta = (new - old + math.pi / 4) % (math.pi / 2) - math.pi / 4
+    return -((-(old + alpha * delta) + math.pi / 4) % (math.pi / 2) - math.pi / 4)
 
 
 class BlockTracker:
-    """Smooths successive ``Detections`` of a scene (mm, deg)."""
+    """Smooths successive ``Detections`` of a scene (mm, rad)."""
 
     def __init__(self, alpha: float = 0.4, switch_frames: int = 3, match_mm: float = 12.0, max_missed: int = 5):
         self.alpha, self.switch_frames, self.match_mm, self.max_missed = alpha, switch_frames, match_mm, max_missed
@@ -89,6 +90,6 @@ class BlockTracker:
         position = (1 - a) * np.array([old.x, old.y, old.z]) + a * np.array([new.x, new.y, new.z])
         return replace(
             old, x=float(position[0]), y=float(position[1]), z=float(position[2]),
-            yaw_deg=float(_blend_yaw(old.yaw_deg, new.yaw_deg, a)), edge_mm=(1 - a) * old.edge_mm + a * new.edge_mm,
+            yaw=float(_blend_yaw(old.yaw, new.yaw, a)), edge_mm=(1 - a) * old.edge_mm + a * new.edge_mm,
             confidence=(1 - a) * old.confidence + a * new.confidence, **classes,
         )

@@ -1,4 +1,4 @@
-"""Blocks and distractors in one RGB-D frame, in world coordinates (world frame, mm; yaw in degrees).
+"""Blocks and distractors in one RGB-D frame, in world coordinates (world frame, mm; yaw in radians).
 
 Depth gives the geometry, colour the class:
 
@@ -32,6 +32,7 @@ from dataclasses import dataclass, field, replace
 import cv2
 import numpy as np
 
+from armlab.block_sizes import CUBE_EDGE_MM
 from armlab.board import DEFAULT_BOARD, BoardLayout
 from armlab.errors import CalibrationError, HardwareError
 from armlab.vision.calibration import Calibration
@@ -60,7 +61,7 @@ MIN_PATCH_PX = 36
 standing above the board that is looked at."""
 EDGE_MARGIN_MM = 25.0
 """How far beyond the board's extent (mm) what stands is still looked at: a piece at the edge is seen whole."""
-ON_BOARD_MM = 19.0
+ON_BOARD_MM = CUBE_EDGE_MM["large"] / 2.0
 """How far beyond the board's extent (mm) a piece's centre may lie and it still counts as on the board (half a
 large block: it rests on the board)."""
 WINDOW_MARGIN_PX = 4
@@ -90,8 +91,8 @@ class DetectionConfig:
 
     colors: ColorTable = field(default_factory=default_colors)
     board: BoardLayout = DEFAULT_BOARD
-    large_mm: float = 38.0
-    small_mm: float = 25.0
+    large_mm: float = CUBE_EDGE_MM["large"]
+    small_mm: float = CUBE_EDGE_MM["small"]
     min_height_mm: float = 10.0
     flat_range_mm: float = 5.0
     band_mm: float = 3.0
@@ -106,13 +107,13 @@ class DetectionConfig:
 
 @dataclass(frozen=True)
 class Block:
-    """A block's visible top face: colour, size class, centre (x, y, z mm; z = top face), yaw (deg, modulo
-    90° in (−45, 45]), blocks under it, confidence 0–1, and the edge of its face (mm: the size class's; a real
+    """A block's visible top face: colour, size class, centre (x, y, z mm; z = top face), yaw (rad, modulo
+    π/2 in (−π/4, π/4]), blocks under it, confidence 0–1, and the edge of its face (mm: the size class's; a real
     camera's blurred depth measures it a few mm short).
 
     The detector reports cubes only; ``kind`` names another piece the planner is asked to move (an arch or a
-    semicircle, made from its ``Distractor``), whose ``yaw_deg`` is then the finger axis that holds it by its
-    ends (modulo 180°). ``below``: the blocks under a stack's top, bottom first (their colour ``unknown`` where
+    semicircle, made from its ``Distractor``), whose ``yaw`` is then the finger axis that holds it by its
+    ends (modulo π). ``below``: the blocks under a stack's top, bottom first (their colour ``unknown`` where
     the camera sees none of their sides), placed square under it."""
 
     color: str
@@ -120,7 +121,7 @@ class Block:
     x: float
     y: float
     z: float
-    yaw_deg: float
+    yaw: float
     stack_level: int
     confidence: float
     edge_mm: float
@@ -129,7 +130,7 @@ class Block:
 
     def corners(self) -> np.ndarray:
         """World corners (4×3, mm) of the measured top face."""
-        a = math.radians(self.yaw_deg)
+        a = self.yaw
         u, v = np.array([math.cos(a), math.sin(a)]), np.array([-math.sin(a), math.cos(a)])
         h = self.edge_mm / 2.0
         xy = np.array([self.x, self.y]) + np.array([(-h) * u - h * v, h * u - h * v, h * u + h * v, -h * u + h * v])
@@ -137,7 +138,7 @@ class Block:
 
     def to_dict(self) -> dict:
         doc = {"color": self.color, "size": self.size, "x": round(self.x, 1), "y": round(self.y, 1),
-               "z": round(self.z, 1), "yaw_deg": round(self.yaw_deg, 1), "stack_level": self.stack_level}
+               "z": round(self.z, 1), "yaw_deg": round(math.degrees(self.yaw), 1), "stack_level": self.stack_level}
         if self.below:
             doc["below"] = [{k: v for k, v in b.to_dict().items() if k != "yaw_deg"} for b in self.below]
         return doc
@@ -147,7 +148,7 @@ class Block:
 class Distractor:
     """Something on the board that is not a block: its kind, centre (x, y mm; a rounded top's from its whole
     body), top height z (mm), confidence, colour name (nearest class), top outline (N×2 world mm at height z)
-    and the direction of the top face's longer side (yaw, deg in (−90, 90]: an arch's span, a semicircle's
+    and the direction of the top face's longer side (yaw, rad in (−π/2, π/2]: an arch's span, a semicircle's
     ridge)."""
 
     kind: str
@@ -157,7 +158,7 @@ class Distractor:
     confidence: float
     color: str
     outline: tuple[tuple[float, float], ...] = ()
-    yaw_deg: float = 0.0
+    yaw: float = 0.0
 
     def to_dict(self) -> dict:
         return {"x": round(self.x, 1), "y": round(self.y, 1), "z": round(self.z, 1), "kind": self.kind}
@@ -297,13 +298,13 @@ def _block(c: Candidate, config: DetectionConfig, supports: list[Candidate], cal
     shape *= max(0.0, 1.0 - fit.error_mm / (2 * config.stack_tolerance_mm))
     face = c.face
     x, y = centre
-    top = Block(c.color, size, x, y, face.z, math.degrees(face.yaw), fit.level, round(c.color_confidence * shape, 3),
+    top = Block(c.color, size, x, y, face.z, face.yaw, fit.level, round(c.color_confidence * shape, 3),
                 nominal)
     if not fit.below:
         return top
     colors = below_colors(top, fit.level, calibration, c.crop, config.colors)
     heights = np.cumsum([edges[s] for s in fit.below]) * face.z / (sum(edges[s] for s in fit.below) + nominal)
-    below = tuple(Block(name, s, x, y, float(z), top.yaw_deg, k, 0.0 if name == UNKNOWN else top.confidence,
+    below = tuple(Block(name, s, x, y, float(z), top.yaw, k, 0.0 if name == UNKNOWN else top.confidence,
                         edges[s]) for k, (s, name, z) in enumerate(zip(fit.below, colors, heights, strict=True)))
     return replace(top, below=below)
 
@@ -317,8 +318,8 @@ def _distractor(c: Candidate, kind: str, centre: tuple[float, float]) -> Distrac
     if kind == "semicircle" and c.body_centre is not None:
         x, y = (float(v) for v in c.body_centre + (np.asarray(centre) - face.centre[:2]))
     along = c.ridge if kind == "semicircle" and c.ridge is not None else face.long_axis
-    yaw = math.degrees(math.atan2(along[1], along[0]))
-    yaw = yaw - 180.0 if yaw > 90.0 else yaw + 180.0 if yaw <= -90.0 else yaw
+    yaw = math.atan2(along[1], along[0])
+    yaw = yaw - math.pi if yaw > math.pi / 2 else yaw + math.pi if yaw <= -math.pi / 2 else yaw
     return Distractor(kind, x, y, face.z, round(c.color_confidence, 3), c.color, outline, yaw)
 
 

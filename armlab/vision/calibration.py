@@ -3,10 +3,11 @@ pixel ↔ world maps they define, computed from one RGB-D frame of the board and
 
 (u, v, d) → (x, y, z): undistort (u, v) to the normalised ray (xₙ, yₙ); correct the depth for the depth stream's
 misalignment, d' = d·(1 + tilt·(xₙ, yₙ) + curvature) + offset (``depth_correction``); the camera-frame point is
-P_c = d'·(xₙ, yₙ, 1); the world point is
-P_w = T_world_camera · P_c = E⁻¹ · P_c. World → pixel is the reverse: P_c = E·P_w, then project with K and the
-lens distortion. A bird's-eye pixel goes back through H⁻¹ to the undistorted image, then through the lens
-distortion to the raw pixel where the depth is read.
+P_c = d'·(xₙ, yₙ, 1); the world point is P_w = T_world_camera · P_c = E⁻¹ · P_c, linear in the measured depth:
+P_w = A·d + B per pixel (``Calibration.depth_lines``, what the per-pixel maps of ``heightmap`` hold). World →
+pixel is the reverse: P_c = E·P_w, then project with K and the lens distortion (``camera_model``). A bird's-eye
+pixel goes back through H⁻¹ to the undistorted image, then through the lens distortion to the raw pixel where
+the depth is read.
 """
 
 from __future__ import annotations
@@ -27,10 +28,16 @@ from armlab.files import write_json_atomic
 from armlab.json_output import finite_or_none
 from armlab.kinematics.transforms import invert
 from armlab.vision.apriltags import TagDetector
-from armlab.vision.camera_model import distort_normalised, project_points, sample_depth, undistort_pixels
+from armlab.vision.camera_model import (
+    WorldRays,
+    distort_normalised,
+    project_world,
+    sample_depth,
+    undistort_pixels,
+    world_rays,
+)
 from armlab.vision.depth_correction import (
     DepthCorrection,
-    board_plane_depth,
     check_depth_correction,
     fit_depth_correction,
 )
@@ -86,21 +93,35 @@ class Calibration:
     def T_world_camera(self) -> np.ndarray:
         return invert(self.T_camera_world)
 
+    def rays(self, pixels) -> WorldRays:
+        """The world rays of raw pixels (N×2)."""
+        return world_rays(pixels, self.T_camera_world, self.K, self.distortion)
+
+    def depth_lines(self, rays: WorldRays) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) (N×3 each, mm per mm and mm): the world point of a measured depth d (mm, > 0) along each ray is
+        A·d + B, the depth correction applied: C + (gain·d + offset)·D."""
+        A = self.depth.gain(rays.normalised)[:, None] * rays.directions
+        B = rays.centre + self.depth.offset_mm * rays.directions
+        return A, B
+
     def pixel_to_world(self, pixels, depth_mm) -> np.ndarray:
-        """World points (N×3, mm) of raw pixels (N×2) with their measured depths (N,, mm; 0 → NaN)."""
-        pixels = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
-        rays = undistort_pixels(pixels, self.K, self.distortion)
-        depth = self.depth.apply(np.asarray(depth_mm, dtype=np.float64).reshape(-1), rays)
-        cam = np.concatenate([rays * depth[:, None], depth[:, None]], axis=1)
-        world = cam @ self.T_world_camera[:3, :3].T + self.T_world_camera[:3, 3]
-        world[depth <= 0] = np.nan
+        """World points (N×3, mm) of raw pixels (N×2) with their measured depths (N,, mm); NaN where there is no
+        depth (0) or the corrected depth is not in front of the camera."""
+        rays = self.rays(pixels)
+        A, B = self.depth_lines(rays)
+        depth = np.asarray(depth_mm, dtype=np.float64).reshape(-1)
+        world = A * depth[:, None] + B
+        world[self.depth.apply(depth, rays.normalised) <= 0] = np.nan
         return world
 
     def world_to_pixel(self, points) -> np.ndarray:
         """Raw pixels (N×2) of world points (N×3, mm)."""
+        return project_world(points, self.T_camera_world, self.K, self.distortion)
+
+    def camera_depth(self, points) -> np.ndarray:
+        """Depths (N,, mm along the optical axis) of world points (N×3, mm)."""
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        cam = pts @ self.T_camera_world[:3, :3].T + self.T_camera_world[:3, 3]
-        return project_points(cam, self.K, self.distortion)
+        return pts @ self.T_camera_world[2, :3] + self.T_camera_world[2, 3]
 
     def birdseye_to_pixel(self, view_pixels) -> np.ndarray:
         """Raw camera pixels (N×2) of bird's-eye pixels (N×2)."""
@@ -116,12 +137,6 @@ class Calibration:
         return self.pixel_to_world([pixel], [d])[0]
 
 
-def project_world(points, T_camera_world, K, distortion) -> np.ndarray:
-    """Raw pixels (N×2) of world points (N×3, mm) for a camera pose ``T_camera_world``."""
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    return project_points(pts @ T_camera_world[:3, :3].T + T_camera_world[:3, 3], K, distortion)
-
-
 def locate_grid(gray, depth_mm, T_camera_world, K, distortion, board: BoardLayout,
                 correction: DepthCorrection | None = None) -> GridCorners:
     """The board's grid corners found in a grey image near where the camera pose projects them.
@@ -133,9 +148,10 @@ def locate_grid(gray, depth_mm, T_camera_world, K, distortion, board: BoardLayou
     predicted = project_world(world, T_camera_world, K, distortion)
     board_ok = None
     if correction is not None and depth_mm is not None and np.any(depth_mm > 0):
-        expected = board_plane_depth(predicted, T_camera_world, K, distortion)
+        rays = world_rays(predicted, T_camera_world, K, distortion)
+        expected = rays.depth_on_plane(0.0)
         measured = np.array([sample_depth(depth_mm, p) for p in predicted])
-        corrected = correction.apply(measured, undistort_pixels(predicted, K, distortion))
+        corrected = correction.apply(measured, rays.normalised)
         board_ok = (measured == 0) | (np.abs(corrected - expected) < GRID_BOARD_TOLERANCE_MM)
     return find_grid_corners(gray, world, predicted, board_ok)
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from armlab.block_sizes import CUBE_EDGE_MM
 from armlab.errors import ArmLabError
 from armlab.vision.color_balance import board_balance
 from armlab.vision.colors import COLOR_NAMES, COLORS_FORMAT, COLORS_VERSION, ColorTable, colors_from_dict
@@ -38,7 +39,6 @@ MIN_LUMA = 16.0
 DISC_SHARE = 0.3
 """Radius of the sampled disc as a share of the face's edge in the image."""
 MIN_PIXELS = 20
-EDGE_MM = {"large": 38.0, "small": 25.0}
 
 
 @dataclass(frozen=True)
@@ -65,8 +65,8 @@ def face_pixels(frame, calibration, truth: Truth, bare_board_bgr: np.ndarray) ->
         point = calibration.world_at_pixel(depth, (piece.u, piece.v))
         if point is None:
             continue
-        distance = float(point @ calibration.T_camera_world[2, :3] + calibration.T_camera_world[2, 3])
-        radius = max(2, int(DISC_SHARE * EDGE_MM[piece.size] * calibration.K[0, 0] / distance))
+        distance = float(calibration.camera_depth(point)[0])
+        radius = max(2, int(DISC_SHARE * CUBE_EDGE_MM[piece.size] * calibration.K[0, 0] / distance))
         u, v = int(round(piece.u)), int(round(piece.v))
         rows, cols = np.mgrid[-radius : radius + 1, -radius : radius + 1]
         disc = rows**2 + cols**2 <= radius**2

@@ -26,8 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armlab.errors import CalibrationError
-from armlab.kinematics.transforms import invert
-from armlab.vision.camera_model import undistort_pixels
+from armlab.vision.camera_model import undistort_pixels, world_rays
 
 MAX_MISALIGNMENT_DEG = 6.0
 """Largest depth-to-colour tilt a working camera shows (real stations: 1–3°)."""
@@ -100,26 +99,14 @@ def check_depth_correction(correction: DepthCorrection) -> None:
         raise ValueError("the depth correction's residual and samples cannot be negative")
 
 
-def board_plane_depth(pixels: np.ndarray, T_camera_world: np.ndarray, K, distortion, plane_z: float = 0.0):
-    """Depth (mm along the optical axis) at which each pixel's ray meets the plane z = ``plane_z``; NaN if the
-    ray points away from it."""
-    rays = np.concatenate([undistort_pixels(pixels, K, distortion), np.ones((len(pixels), 1))], axis=1)
-    T_wc = invert(T_camera_world)
-    direction_z = rays @ T_wc[2, :3]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        depth = (plane_z - T_wc[2, 3]) / direction_z
-    return np.where(depth > 0, depth, np.nan)
-
-
 def board_pixels(T_camera_world, K, distortion, shape, extent_x, extent_y, step: int = SAMPLE_STEP_PX):
     """Pixels (N×2) on a ``step`` grid whose rays hit the board rectangle, with their predicted depths."""
     h, w = shape
     us, vs = np.meshgrid(np.arange(step // 2, w, step), np.arange(step // 2, h, step))
     pixels = np.column_stack([us.ravel(), vs.ravel()]).astype(np.float64)
-    depth = board_plane_depth(pixels, T_camera_world, K, distortion)
-    rays = np.concatenate([undistort_pixels(pixels, K, distortion), np.ones((len(pixels), 1))], axis=1)
-    T_wc = invert(T_camera_world)
-    world = (rays * depth[:, None]) @ T_wc[:3, :3].T + T_wc[:3, 3]
+    rays = world_rays(pixels, T_camera_world, K, distortion)
+    depth = rays.depth_on_plane(0.0)
+    world = rays.at_depth(depth)
     inside = (
         np.isfinite(depth)
         & (world[:, 0] >= extent_x[0]) & (world[:, 0] <= extent_x[1])

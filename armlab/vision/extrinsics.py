@@ -16,7 +16,7 @@ import numpy as np
 from armlab.board import BoardLayout
 from armlab.errors import CalibrationError
 from armlab.kinematics.transforms import invert, rot_x, transform
-from armlab.vision.camera_model import back_project, project_points, sample_depth, undistort_pixels
+from armlab.vision.camera_model import back_project, project_world, sample_depth, world_rays
 
 MIN_TAGS = 3
 OUTLIER_PX = 2.0
@@ -66,17 +66,13 @@ def _pnp(world: np.ndarray, image: np.ndarray, K, distortion, guess=None) -> np.
 
 
 def _reprojection(T_camera_world, world, image, K, distortion) -> np.ndarray:
-    cam = (T_camera_world[:3, :3] @ world.T).T + T_camera_world[:3, 3]
-    return np.linalg.norm(project_points(cam, K, distortion) - image, axis=1)
+    return np.linalg.norm(project_world(world, T_camera_world, K, distortion) - image, axis=1)
 
 
 def _centre_on_tag_plane(pixel, tag, T_camera_world, K, distortion) -> np.ndarray:
     """Where the ray through ``pixel`` meets the horizontal plane of ``tag`` (world mm)."""
-    ray = np.append(undistort_pixels(np.array([pixel]), K, distortion)[0], 1.0)
-    T_wc = invert(T_camera_world)
-    origin, direction = T_wc[:3, 3], T_wc[:3, :3] @ ray
-    s = (tag.z - origin[2]) / direction[2]
-    return origin + s * direction
+    ray = world_rays([pixel], T_camera_world, K, distortion)
+    return ray.at_depth(ray.depth_on_plane(tag.z))[0]
 
 
 def _best_corner_turns(det, tag, T_camera_world, K, distortion) -> int:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from armlab.block_sizes import CUBE_EDGE_MM
 from armlab.vision.color_balance import BOARD_GREY, Balance
 from armlab.vision.look_statistics import BoardView, Lighting, correlation_length, grey, robust_sigma, sample_points
 
@@ -57,20 +58,19 @@ class TopFace:
     alone: bool
 
 
-def labelled_faces(truth, edges_mm=None) -> list[TopFace]:
+def labelled_faces(truth) -> list[TopFace]:
     """The visible top faces of a frame's labelled six-colour cubes (``truth.Truth``): of the pieces that share
-    a pixel (a stack), the highest. ``edges_mm`` maps a size to its edge (default large 38, small 25 mm)."""
-    edges_mm = edges_mm or {"large": 38.0, "small": 25.0}
+    a pixel (a stack), the highest."""
     pieces = truth.pieces
     faces = []
     for p in pieces:
-        if not p.scored_cube or p.size not in edges_mm:
+        if not p.scored_cube or p.size not in CUBE_EDGE_MM:
             continue
         sharing = [q for q in pieces if q is not p and abs(q.u - p.u) < 6 and abs(q.v - p.v) < 6]
         if any(q.stack_level > p.stack_level for q in sharing):
             continue
         alone = p.stack_level == 0 and not p.touching and not sharing
-        faces.append(TopFace(p.u, p.v, p.station_color, edges_mm[p.size], alone))
+        faces.append(TopFace(p.u, p.v, p.station_color, CUBE_EDGE_MM[p.size], alone))
     return faces
 
 

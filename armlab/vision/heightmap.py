@@ -3,9 +3,9 @@
 For a raw pixel (u, v) with undistorted ray r = (xₙ, yₙ, 1) and world direction D = R_wc·r, a measured depth d
 (mm) gives the world point P = C + (g(u, v)·d + offset)·D, g the depth correction's gain along that ray
 (``depth_correction``), so each world coordinate is linear in d: x = A_x(u, v)·d + B_x(u, v), and the same for
-y and z. The ray also meets a plane z = h at x = C_x + (h − C_z)·D_x/D_z (likewise y), which places a region's
-outline exactly once its height is known. Half-resolution copies of the maps find what stands on the board
-quickly. The maps cost ~0.3 s per calibration and are cached on its values.
+y and z (``Calibration.depth_lines``). The ray also meets a plane z = h at x = C_x + (h − C_z)·D_x/D_z (likewise
+y), which places a region's outline exactly once its height is known. Half-resolution copies of the maps find
+what stands on the board quickly. The maps cost ~0.3 s per calibration and are cached on its values.
 """
 
 from __future__ import annotations
@@ -62,20 +62,11 @@ class WorldMaps:
 
 def _build(cal: Calibration) -> WorldMaps:
     us, vs = np.meshgrid(np.arange(cal.width, dtype=np.float64), np.arange(cal.height, dtype=np.float64))
-    pixels = np.column_stack([us.ravel(), vs.ravel()]).reshape(-1, 1, 2)
-    if np.any(cal.distortion):
-        rays = cv2.undistortPoints(pixels, cal.K, cal.distortion).reshape(-1, 2)
-    else:
-        K = cal.K
-        rays = (pixels.reshape(-1, 2) - (K[0, 2], K[1, 2])) / (K[0, 0], K[1, 1])
-    T = cal.T_world_camera
-    D = np.column_stack([rays, np.ones(len(rays))]) @ T[:3, :3].T
-    centre = T[:3, 3]
-    A = (cal.depth.gain(rays)[:, None] * D).T.reshape(3, cal.height, cal.width).astype(np.float32)
-    B = (centre + cal.depth.offset_mm * D).T.reshape(3, cal.height, cal.width).astype(np.float32)
-    slope = (D[:, :2] / D[:, 2:3]).reshape(cal.height, cal.width, 2).astype(np.float32)
+    rays = cal.rays(np.column_stack([us.ravel(), vs.ravel()]))
+    A, B = (m.T.reshape(3, cal.height, cal.width).astype(np.float32) for m in cal.depth_lines(rays))
+    slope = rays.slopes.reshape(cal.height, cal.width, 2).astype(np.float32)
     coarse = tuple(np.ascontiguousarray(np.moveaxis(m[:, ::2, ::2], 0, -1)) for m in (A, B))
-    return WorldMaps(np.ascontiguousarray(A), np.ascontiguousarray(B), slope, centre, coarse)
+    return WorldMaps(np.ascontiguousarray(A), np.ascontiguousarray(B), slope, rays.centre, coarse)
 
 
 _CACHE: OrderedDict[bytes, WorldMaps] = OrderedDict()

@@ -163,7 +163,7 @@ def arm_depth(cal: Calibration, joints, gripper_mm: float | None, margin_mm: flo
     for solid in solids:
         points = solid_points(solid, margin_mm)
         pixels = np.round(cal.world_to_pixel(points)).astype(np.int32)
-        near = float(np.min(points @ cal.T_camera_world[2, :3] + cal.T_camera_world[2, 3]))
+        near = float(np.min(cal.camera_depth(points)))
         x, y, w, h = cv2.boundingRect(pixels)
         x0, y0, x1, y1 = max(x, 0), max(y, 0), min(x + w, cal.width), min(y + h, cal.height)
         if x1 <= x0 or y1 <= y0:

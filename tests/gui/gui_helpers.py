@@ -5,7 +5,7 @@ from PyQt6.QtCore import Qt
 
 from armlab.kinematics.geometry import HOME
 from armlab.kinematics.transforms import invert
-from armlab.vision.calibration import project_world
+from armlab.vision.camera_model import project_world
 
 TORQUE_ENABLE = 64
 

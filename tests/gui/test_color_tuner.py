@@ -77,3 +77,26 @@ def test_the_widget_tunes_shows_and_saves(qtbot, scene, tmp_path):
     saved = load_colors(path)
     assert saved.space == "YCrCb" and saved.get(color).hsv[0][0][1] == 200
     assert tuner.grab().save(str(tmp_path / "tuner.png"))
+
+
+def test_the_sliders_show_their_numbers_units_and_what_a_range_is(qtbot, scene, tmp_path):
+    frame, cal, _ = scene
+    tuner = ColorTuner(default_colors(), tmp_path / "colors.json")
+    qtbot.addWidget(tuner)
+    tuner.set_frame(frame, cal)
+    tuner.color.setCurrentText("red")
+    assert tuner.range_index.text() == "1 of 2", "red's two ranges, counted from 1"
+    lower, upper = tuner.model.bounds("red", 0)
+    assert [(low.text(), high.text()) for low, high in tuner.values] == [(str(a), str(b))
+                                                                        for a, b in zip(lower, upper, strict=True)]
+    assert "0–179" in tuner.units[0].text() and "0–255" in tuner.units[1].text()
+    tuner.range_index.setValue(2)
+    assert tuner.values[0][0].text() == str(tuner.model.bounds("red", 1)[0][0])
+    _, low_slider, _ = tuner.sliders[2]
+    low_slider.setValue(90)
+    assert tuner.values[2][0].text() == "90" and tuner.model.bounds("red", 1)[0][2] == 90
+    assert "range" in tuner.range_index.toolTip() and "range" in tuner.range_help.text()
+    tuner.space.setCurrentText("YCrCb")
+    assert tuner.units[0].text().startswith("luma")
+    assert tuner.range_index.text().endswith(f" of {tuner.model.range_count('red')}")
+    assert tuner.grab().save(str(tmp_path / "tuner.png"))

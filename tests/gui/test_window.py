@@ -8,7 +8,7 @@ from gui_helpers import calibrate, initialize, press, torques, true_pixel, wait_
 from PyQt6.QtCore import QPoint, Qt
 
 from armlab.gui.views import BIRDSEYE, VIEWS
-from armlab.station.routines import move_joints
+from armlab.planning.motion import move_to
 
 NUMBER = r"[-+]?\d+(?:\.\d+)?"
 FAST_PNG = 80
@@ -95,8 +95,7 @@ def test_estop_during_a_move_turns_every_servo_off_within_50_ms(qtbot, realtime_
     initialize(qtbot, window)
     station = window.station
     clock = station.clock
-    window.machine.start("repeat", move_joints(station.control, np.array([1.0, 0.3, -0.2, 0.4, 0.5]), 6.0),
-                         "moving")
+    window.machine.start("repeat", move_to(station, [1.0, 0.3, -0.2, 0.4, 0.5], 1.0 / 6.0), "moving")  # 6 s
     qtbot.waitUntil(lambda: np.max(np.abs(station.arm.state.velocities)) > 0.1, timeout=5000)
     torque_off_at = []
 

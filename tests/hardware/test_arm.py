@@ -7,7 +7,7 @@ import pytest
 from conftest import LATENCY_MS
 
 from armlab.errors import HardwareError, UnreachableError
-from armlab.hardware.arm import ALL_IDS, ARM_IDS, RX200Driver
+from armlab.hardware.arm import ALL_IDS, ARM_IDS, JOINT_STATE_REGISTERS, JOINT_STATE_SPARE_BYTES, RX200Driver
 from armlab.hardware.dynamixel import PortLostError, ServoError
 from armlab.hardware.sim.servos import rx200_chain
 from armlab.kinematics.geometry import SLEEP
@@ -176,7 +176,7 @@ def test_estop_overtakes_a_busy_bus(arm, chain, clock):
 
     def hammer():
         while not stop.is_set():
-            arm.bus.sync_read(ALL_IDS, 126, 12)
+            arm.bus.sync_read(ALL_IDS, *JOINT_STATE_REGISTERS, spare_bytes=JOINT_STATE_SPARE_BYTES)
             reads.append(clock.now())
 
     threads = [clock.thread(hammer, f"hammer-{i}") for i in range(2)]

@@ -4,8 +4,8 @@ import dynamixel_sdk as sdk
 import pytest
 from conftest import LATENCY_MS
 
-from armlab.hardware.arm import SERVO_NAMES
-from armlab.hardware.control_table import XL430_W250, XM430_W350
+from armlab.hardware.arm import JOINT_STATE_REGISTERS, JOINT_STATE_SPARE_BYTES, SERVO_NAMES
+from armlab.hardware.control_table import XL430_W250, XM430_W350, register_span
 from armlab.hardware.dynamixel import DynamixelBus, PortLostError, ServoError
 from armlab.hardware.sim.servos import RX200_MODELS, rx200_chain
 from armlab.sim_clock import SimClock
@@ -15,6 +15,11 @@ from armlab.sim_clock import SimClock
 def bus(chain, clock):
     with DynamixelBus(chain.port_name, names=SERVO_NAMES, latency_ms=LATENCY_MS, clock=clock) as open_bus:
         yield open_bus
+
+
+def joint_state(bus, ids):
+    """The driver's joint-state Sync Read of ``ids``."""
+    return bus.sync_read(ids, *JOINT_STATE_REGISTERS, spare_bytes=JOINT_STATE_SPARE_BYTES)
 
 
 def test_missing_port_names_the_port_and_what_to_do(tmp_path):
@@ -34,7 +39,7 @@ def test_ping_reads_model_and_firmware_of_every_servo(bus):
 def test_model_is_read_by_ping_never_assumed(clock):
     with rx200_chain(clock, models={5: XM430_W350}) as chain, DynamixelBus(chain.port_name, clock=clock) as bus:
         assert bus.ping(5).model == XM430_W350
-        assert "Present_Current" in bus.sync_read([5], 126, 12)[5]
+        assert "Present_Current" in joint_state(bus, [5])[5]
 
 
 def test_named_registers_round_trip_with_sign(bus):
@@ -71,18 +76,27 @@ def test_alert_bit_reads_and_names_the_hardware_error(bus, chain):
 
 
 def test_sync_read_decodes_each_model_and_never_returns_partial_data(bus, chain):
-    data = bus.sync_read([1, 2, 4, 5, 6, 7], 126, 12)
+    data = joint_state(bus, [1, 2, 4, 5, 6, 7])
     assert set(data[2]) == {"Present_Current", "Present_Velocity", "Present_Position"}
     assert set(data[1]) == {"Present_Load", "Present_Velocity", "Present_Position"}
     assert data[4]["Present_Position"] == bus.read(4, "Present_Position")
     chain.servo(5).set_responsive(False)
     with pytest.raises(ServoError, match=r"servos \[1, 2, 4, 5, 6, 7\].*COMM_RX_TIMEOUT") as err:
-        bus.sync_read([1, 2, 4, 5, 6, 7], 126, 12)
+        joint_state(bus, [1, 2, 4, 5, 6, 7])
     assert err.value.comm_result == sdk.COMM_RX_TIMEOUT
     with pytest.raises(ServoError, match=r"servo 5 \(wrist_angle\): read Present_Position failed after 3 attempts"):
         bus.read(5, "Present_Position")
     chain.servo(5).set_responsive(True)
-    assert bus.sync_read([1, 2, 4, 5, 6, 7], 126, 12)[5]["Present_Position"] == bus.read(5, "Present_Position")
+    assert joint_state(bus, [1, 2, 4, 5, 6, 7])[5]["Present_Position"] == bus.read(5, "Present_Position")
+
+
+def test_sync_read_names_one_run_of_bytes_on_every_model():
+    assert register_span("Present_Current", "Present_Position") == (126, 10)  # Present_Load on an XL430
+    assert register_span("Present_Position", "Present_Position") == (132, 4)
+    with pytest.raises(ValueError, match="no known model has a register Present_Torque"):
+        register_span("Present_Torque", "Present_Position")
+    with pytest.raises(ValueError, match="ends before"):
+        register_span("Present_Position", "Present_Velocity")
 
 
 def test_sync_write_goal_pwm_and_positions(bus):
@@ -94,12 +108,12 @@ def test_sync_write_goal_pwm_and_positions(bus):
 
 def test_faulty_replies_are_retried_and_never_decoded_wrong(chain, clock):
     bus = DynamixelBus(chain.port_name, latency_ms=2.0, clock=clock).open()  # short timeouts: lost replies cost little
-    truth = bus.sync_read(range(1, 8), 44, 12)  # Velocity_Limit, Max/Min_Position_Limit: constant
+    truth = bus.sync_read(range(1, 8), "Velocity_Limit", "Min_Position_Limit")  # constant
     chain.set_reply_faults(drop=0.05, corrupt=0.05, seed=3)
     good = 0
     for _ in range(150):
         try:
-            assert bus.sync_read(range(1, 8), 44, 12) == truth
+            assert bus.sync_read(range(1, 8), "Velocity_Limit", "Min_Position_Limit") == truth
             good += 1
         except ServoError as exc:
             assert exc.comm_result in (sdk.COMM_RX_TIMEOUT, sdk.COMM_RX_CORRUPT)
@@ -114,7 +128,7 @@ def test_lost_port_is_reported_and_reconnect_reopens_it(bus, chain):
         bus.read(1, "Present_Position")
     assert bus.lost
     with pytest.raises(PortLostError):
-        bus.sync_read([1, 2], 126, 12)
+        joint_state(bus, [1, 2])
     with pytest.raises(ServoError, match="cannot open serial port"):
         bus.reconnect()
     chain.replug()

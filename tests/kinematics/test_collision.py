@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from armlab.block_sizes import CUBE_EDGE_MM
 from armlab.errors import UnreachableError
 from armlab.kinematics import HOME, SLEEP, ArmGeometry, fk_pox, joint_frames, solve_ik
 from armlab.kinematics.arm_plane import arm_plane
@@ -14,7 +15,6 @@ from armlab.kinematics.geometry import JOINT_LOWER, JOINT_UPPER, WRIST_TO_TIP
 from armlab.kinematics.grasp import plan_grasp
 from armlab.kinematics.ik import check_solution
 
-LARGE_EDGE_MM = 38.0
 HELD_BELOW_TIP_MM = 28.0
 """A large block hangs this far below the tip when it is set down (edge − grasp depth + release clearance)."""
 
@@ -91,7 +91,7 @@ def test_blocks_on_the_board_around_the_arm_are_grasped(radius):
 @pytest.mark.parametrize("spot", [(0.0, 200.0), (-100.0, 180.0), (100.0, 180.0), (-150.0, 150.0), (150.0, 150.0)])
 def test_a_tower_can_be_built_to_twelve_blocks(spot):
     for blocks in range(1, 13):
-        plan = plan_grasp(*spot, blocks * LARGE_EDGE_MM + HELD_BELOW_TIP_MM)
+        plan = plan_grasp(*spot, blocks * CUBE_EDGE_MM["large"] + HELD_BELOW_TIP_MM)
         assert plan.ok, plan.reason
 
 

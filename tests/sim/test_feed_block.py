@@ -3,9 +3,9 @@ down under a hand that reaches in over the spot, stays and withdraws."""
 
 import pytest
 
+from armlab.hardware.sim.arm_model import ArmImperfections
 from armlab.hardware.sim.props import hand_visit
 from armlab.hardware.sim.workcell import FEED_HAND_HEIGHT_MM, FEED_HAND_ID, Workcell
-from armlab.hardware.sim.world import ArmImperfections
 from armlab.kinematics.geometry import SLEEP
 from armlab.kinematics.gripper import OPEN_ANGLE
 

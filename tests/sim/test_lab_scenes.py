@@ -12,19 +12,12 @@ from armlab.hardware.sim import props
 from armlab.hardware.sim.contacts import TOUCH_MM, column_below, contact, polygon_gap, touching
 from armlab.hardware.sim.lab_scenes import CLUTTER_REACH_MM, HAND_ABOVE_MM, LAB_SCENES, OTHER_COLORS
 from armlab.hardware.sim.layout_check import layout_problems, on_board, rectangle, tag_square
+from armlab.hardware.sim.objects import COLORS, SimObject, default_dims
 from armlab.hardware.sim.scenes import REACH_MAX, REACH_MIN, SCENES, make_scene
-from armlab.hardware.sim.world import (
-    BOARD_TAGS,
-    COLORS,
-    BoardSpec,
-    SimObject,
-    default_dims,
-)
 
 LAB_CASES = [(name, level) for name, scene in LAB_SCENES.items() for level in scene.levels]
 SEEDS = range(8)
 EVENT_CASES = [(name, level) for name, event in SCENES.items() for level in event.levels]
-BOARD = BoardSpec()
 
 
 def cube(oid, x, y, z=0.0, yaw=0.0, size="large", color="red"):
@@ -73,9 +66,9 @@ def test_the_layout_check_names_what_is_wrong(objects, problem):
 
 
 def test_the_layout_check_accepts_pieces_touching_each_other_and_a_tag_and_a_hand_above():
-    tag = BOARD_TAGS[2]
+    tag = DEFAULT_BOARD.tags[2]
     objects = [cube(1, 200, 150), cube(2, 238.3, 150), cube(3, tag.x, tag.y - tag.printed_mm / 2 - 19.3),
-               props.hand(4, (220, 150), math.pi, 80.0), props.cable(5, [(-600, 100, -12), (-550, 100, 0),
+               props.hand(4, (220, 150), math.pi, 80.0), props.cable(5, [(-550, 100, -12), (-500, 100, 0),
                                                                          (-400, 130, 0)])]
     assert layout_problems(objects) == []
     assert touching(objects[0], objects[1]) and not touching(objects[0], objects[2])
@@ -94,7 +87,7 @@ def test_lab_scenes_are_physically_valid_and_keep_to_the_board(name, level):
         assert sorted(o.id for o in objects) == list(range(1, len(objects) + 1))
         for obj in objects:
             if obj.scenery:
-                assert not on_board(obj, BOARD), f"{obj.kind} {obj.id} runs off the board"
+                assert not on_board(obj), f"{obj.kind} {obj.id} runs off the board"
                 continue
             assert x0 <= obj.footprint[:, 0].min() and obj.footprint[:, 0].max() <= x1
             assert all(polygon_gap(obj.footprint, f) > 0.0 for f in fixtures), (seed, obj)
@@ -121,9 +114,10 @@ def test_lab_blocks_hold_rows_clusters_cubes_against_tags_and_edges_and_turned_c
         counts = touching_counts(objects)
         assert max(counts.values()) >= 3, "a 2×2 cluster: each cube touches its two sides and its diagonal"
         assert sum(c > 0 for c in counts.values()) >= 6, "rows and a cluster"
-        assert any(polygon_gap(o.footprint, tag_square(t)) <= TOUCH_MM for o in objects for t in BOARD_TAGS)
-        assert any(BOARD.y_max - o.footprint[:, 1].max() <= TOUCH_MM or o.footprint[:, 1].min() - BOARD.y_min
-                   <= TOUCH_MM for o in objects)
+        assert any(polygon_gap(o.footprint, tag_square(t)) <= TOUCH_MM for o in objects for t in DEFAULT_BOARD.tags)
+        y_min, y_max = DEFAULT_BOARD.extent_y
+        assert any(y_max - o.footprint[:, 1].max() <= TOUCH_MM or o.footprint[:, 1].min() - y_min <= TOUCH_MM
+                   for o in objects)
         assert any(abs((math.degrees(o.yaw) % 90.0) - 45.0) < 3.0 for o in objects)
 
 

@@ -7,20 +7,23 @@ import pytest
 
 from armlab.hardware.sim import props
 from armlab.hardware.sim.camera import SimCamera
+from armlab.hardware.sim.objects import SimObject, default_dims
 from armlab.hardware.sim.render import (
     LABEL_ARM,
     LABEL_BOARD,
     LABEL_OBJECT,
+    LABEL_TABLE,
     LABEL_TAG,
     CameraModel,
     Renderer,
     lab_camera,
     lab_extrinsic,
 )
+from armlab.hardware.sim.sim_board import vertical_lines
 from armlab.hardware.sim.station_look import StationLook
 from armlab.hardware.sim.tags import tag_bitmap
 from armlab.hardware.sim.workcell import ARM_SERVO_IDS, Workcell
-from armlab.hardware.sim.world import SimObject, World, default_dims
+from armlab.hardware.sim.world import World
 from armlab.kinematics import joint_frames
 from armlab.kinematics.arm_shape import arm_solids
 from armlab.kinematics.geometry import SLEEP
@@ -87,6 +90,23 @@ def test_world_points_land_where_the_extrinsic_predicts(clean):
     patch = noisy.depth[v - 3 : v + 4, u - 3 : u + 4].astype(float)
     assert abs(np.median(patch[patch > 0]) - z) <= 2.0
     assert 0.5 < np.std(patch[patch > 0]) < 6.0
+
+
+def test_the_board_drawn_is_the_layouts_extent_with_its_grid_lines_to_the_edges(clean):
+    world, renderer, frame = clean
+    (x0, x1), (y0, y1) = world.board.extent_x, world.board.extent_y
+    for x, y in ((x0 + 3, 300.0), (x1 - 3, 300.0), (-225.0, y1 - 3), (225.0, y0 + 3)):
+        assert at(frame.labels, pixel(renderer.model, (x, y, 0.0))[0]) == LABEL_BOARD, (x, y)
+    for x, y in ((x0 - 8, 300.0), (x1 + 8, 300.0), (-225.0, y1 + 8), (225.0, y0 - 8)):
+        assert at(frame.labels, pixel(renderer.model, (x, y, 0.0))[0]) == LABEL_TABLE, (x, y)
+    grey = frame.color.mean(axis=2)
+
+    def grey_at(x, y):
+        return at(grey, pixel(renderer.model, (x, y, 0.0))[0])
+
+    cell = grey_at(-225.0, 450.0)
+    for x in vertical_lines(world.board):
+        assert grey_at(x - 0.5 * np.sign(x), 450.0) < cell - 20, f"no grid line at x = {x} mm"
 
 
 def test_board_tags_are_detected_at_their_projections():

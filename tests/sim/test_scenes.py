@@ -7,7 +7,11 @@ from collections import Counter
 import numpy as np
 import pytest
 
+from armlab.board import DEFAULT_BOARD, MOUNT_X_MM, MOUNT_Y_MM
+from armlab.hardware.sim.arm_model import ArmImperfections
 from armlab.hardware.sim.lab_scenes import LAB_SCENES
+from armlab.hardware.sim.objects import COLORS, overlap_area
+from armlab.hardware.sim.polygons import clip_polygon, polygon_area
 from armlab.hardware.sim.scenes import (
     CHECKPOINT_SPOTS,
     SCENES,
@@ -15,16 +19,7 @@ from armlab.hardware.sim.scenes import (
     make_scene,
     scene_names,
 )
-from armlab.hardware.sim.world import (
-    BOARD_TAGS,
-    COLORS,
-    ArmImperfections,
-    BoardSpec,
-    World,
-    clip_polygon,
-    overlap_area,
-    polygon_area,
-)
+from armlab.hardware.sim.world import World
 from armlab.kinematics.geometry import SLEEP
 from armlab.kinematics.grasp import plan_grasp
 from armlab.kinematics.gripper import OPEN_ANGLE
@@ -135,7 +130,7 @@ def assert_in_region(obj, region):
     if region == "front":
         assert poly[:, 1].min() >= -1e-9, obj
     elif region == "inside_tags":
-        xs, ys = [t.x for t in BOARD_TAGS], [t.y for t in BOARD_TAGS]
+        xs, ys = [t.x for t in DEFAULT_BOARD.tags], [t.y for t in DEFAULT_BOARD.tags]
         assert min(xs) <= poly[:, 0].min() and poly[:, 0].max() <= max(xs), obj
         assert min(ys) <= poly[:, 1].min() and poly[:, 1].max() <= max(ys), obj
 
@@ -147,21 +142,21 @@ def tag_square(tag):
 
 @pytest.mark.parametrize(("name", "level"), CASES)
 def test_layouts_do_not_overlap_and_keep_off_tags_base_and_edges(name, level):
-    board = BoardSpec()
+    (x_min, x_max), (mount_x, mount_y) = DEFAULT_BOARD.extent_x, (MOUNT_X_MM, MOUNT_Y_MM)
     mount = np.array(
         [
-            [board.mount_x[0], board.mount_y[0]],
-            [board.mount_x[1], board.mount_y[0]],
-            [board.mount_x[1], board.mount_y[1]],
-            [board.mount_x[0], board.mount_y[1]],
+            [mount_x[0], mount_y[0]],
+            [mount_x[1], mount_y[0]],
+            [mount_x[1], mount_y[1]],
+            [mount_x[0], mount_y[1]],
         ]
     )
     for seed in SEEDS:
         objects = make_scene(name, level, seed)
         for i, a in enumerate(objects):
             assert polygon_area(clip_polygon(a.footprint, mount)) == 0.0
-            assert all(polygon_area(clip_polygon(a.footprint, tag_square(t))) == 0.0 for t in BOARD_TAGS)
-            assert board.x_min <= a.footprint[:, 0].min() and a.footprint[:, 0].max() <= board.x_max
+            assert all(polygon_area(clip_polygon(a.footprint, tag_square(t))) == 0.0 for t in DEFAULT_BOARD.tags)
+            assert x_min <= a.footprint[:, 0].min() and a.footprint[:, 0].max() <= x_max
             for b in objects[i + 1 :]:
                 if min(a.top, b.top) - max(a.bottom, b.bottom) > 1e-6:
                     assert overlap_area(a, b) == 0.0, (seed, a, b)

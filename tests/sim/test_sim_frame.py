@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 
+from armlab.board import DEFAULT_BOARD
 from armlab.cli.main import main
 from armlab.cli.score import score_folder
 from armlab.cli.sim_frame import write_sim_frames
@@ -16,9 +17,9 @@ from armlab.hardware.frame_folder import load_frame
 from armlab.hardware.sim import props
 from armlab.hardware.sim import truth_labels as truth_labels_module
 from armlab.hardware.sim.frames import simulated_frame
+from armlab.hardware.sim.objects import SimObject, default_dims
 from armlab.hardware.sim.render import LABEL_OBJECT, CameraModel, lab_camera
 from armlab.hardware.sim.truth_labels import frame_truth
-from armlab.hardware.sim.world import BOARD_TAGS, SimObject, default_dims
 from armlab.vision.label_scoring import FIGURES
 from armlab.vision.truth import load_truth
 
@@ -30,7 +31,7 @@ def block(oid, x, y, z=0.0, yaw=0.0, size="large", color="red", kind="cube"):
 
 
 def scene():
-    tag = BOARD_TAGS[2]
+    tag = DEFAULT_BOARD.tags[2]
     return [
         block(1, -150, 200, yaw=0.2), block(2, -144, 203, z=38.0, yaw=0.25, color="blue"),
         block(3, -146, 204, z=76.0, yaw=0.6, size="small", color="yellow"),

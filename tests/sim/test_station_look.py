@@ -21,9 +21,10 @@ from armlab.hardware.sim.look_comparison import (
     face_colour_disagreements,
     measure_station,
 )
+from armlab.hardware.sim.objects import COLORS
 from armlab.hardware.sim.render import LABEL_OBJECT, CameraModel, Renderer, lab_camera, lab_extrinsic
 from armlab.hardware.sim.station_look import StationLook, load_looks
-from armlab.hardware.sim.world import COLORS, World
+from armlab.hardware.sim.world import World
 from armlab.kinematics.geometry import SLEEP
 from armlab.kinematics.transforms import invert
 from armlab.station.station import build_simulated_station

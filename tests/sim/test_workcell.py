@@ -5,8 +5,10 @@ import numpy as np
 import pytest
 
 from armlab.hardware.arm import RX200Driver
+from armlab.hardware.sim.arm_model import ArmImperfections
+from armlab.hardware.sim.objects import SimObject, default_dims
+from armlab.hardware.sim.sim_board import ELEVATED_TAG_SPOTS
 from armlab.hardware.sim.workcell import Workcell
-from armlab.hardware.sim.world import ELEVATED_TAG_SPOTS, ArmImperfections, SimObject, default_dims
 from armlab.kinematics.grasp import plan_grasp
 from armlab.sim_clock import SimClock
 

@@ -6,18 +6,12 @@ import math
 import numpy as np
 import pytest
 
+from armlab.board import DEFAULT_BOARD
 from armlab.hardware.sim import props
-from armlab.hardware.sim.world import (
-    BOARD_TAGS,
-    COLORS,
-    ArmImperfections,
-    BoardSpec,
-    SimObject,
-    World,
-    default_dims,
-    elevated_tags,
-    overlap_area,
-)
+from armlab.hardware.sim.arm_model import ArmImperfections
+from armlab.hardware.sim.objects import COLORS, SimObject, default_dims, overlap_area
+from armlab.hardware.sim.sim_board import elevated_tags, horizontal_lines, vertical_lines
+from armlab.hardware.sim.world import World
 from armlab.kinematics.fk import fk_pox
 from armlab.kinematics.geometry import SLEEP
 from armlab.kinematics.grasp import plan_grasp
@@ -380,11 +374,11 @@ def test_version_counts_changes_only(rig):
 
 
 def test_board_and_tags():
-    board = BoardSpec()
-    assert board.vertical_lines()[0] == -500 and 0.0 in board.vertical_lines()
-    assert board.horizontal_lines() == tuple(float(y) for y in range(-175, 476, 50))
-    assert [(t.id, t.x, t.y) for t in BOARD_TAGS] == [(1, -250, -25), (2, 250, -25), (3, 250, 275), (4, -250, 275)]
-    assert BOARD_TAGS[0].printed_mm == pytest.approx(45.0)
+    assert vertical_lines(DEFAULT_BOARD) == tuple(float(x) for x in range(-500, 501, 50))
+    assert horizontal_lines(DEFAULT_BOARD) == tuple(float(y) for y in range(-175, 476, 50))
+    tags = [(t.id, t.x, t.y) for t in DEFAULT_BOARD.tags]
+    assert tags == [(1, -250, -25), (2, 250, -25), (3, 250, 275), (4, -250, 275)]
+    assert DEFAULT_BOARD.tags[0].printed_mm == pytest.approx(45.0)
     tags, pedestals = elevated_tags()
     assert [t.id for t in tags] == [5, 6, 7, 8]
     assert all(p.top == pytest.approx(t.z) and (p.x, p.y) == (t.x, t.y) for t, p in zip(tags, pedestals, strict=True))

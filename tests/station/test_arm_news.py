@@ -2,7 +2,7 @@
 a lost serial port being reconnected, and its return (simulated station, simulated time)."""
 
 from armlab.station.statemachine import State
-from armlab.tasks.basic import initialize
+from armlab.tasks.basic import InitializeError, initialize
 
 TORQUE_ENABLE = 64
 
@@ -47,7 +47,8 @@ def test_the_station_reconnects_the_arm_by_itself_and_initialize_works_again(sta
     status = tick_until(station, "reconnecting every 1 s", timeout=1.0)
     assert status.startswith("Arm: serial port ") and "lost — the simulated chain's port was closed" in status
     failed = machine.run(State.INITIALIZE, initialize(station), timeout=30.0)
-    assert failed.startswith("Initialise failed: command refused: serial port ") and "reconnecting" in failed
+    assert isinstance(machine.outcome.error, InitializeError)
+    assert failed.startswith("Initialize failed: command refused: serial port ") and "reconnecting" in failed
 
     chain.replug()  # nobody calls reconnect()
     tick_until(station, "Arm reconnected", timeout=2.0)

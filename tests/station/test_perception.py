@@ -6,7 +6,7 @@ from dataclasses import replace
 
 from armlab.gui.detection import DetectionLoop
 from armlab.hardware.sim.scenes import make_scene
-from armlab.planning.planner import Planner
+from armlab.planning.planner import Planner, PlannerParts
 from armlab.station.perception import COLORS_FILE
 from armlab.station.station import build_simulated_station
 from armlab.tasks.session import start_up
@@ -24,7 +24,7 @@ def without(table: ColorTable, name: str) -> ColorTable:
 
 def looked(station):
     """The blocks' colours a fresh planner's look sees."""
-    planner = Planner(station)
+    planner = Planner(PlannerParts.of(station))
     station.machine.run("look", planner.look(), timeout=120.0)
     return sorted(b.color for b in planner.scene.blocks)
 

@@ -2,7 +2,7 @@
 
 import math
 
-from armlab.hardware.sim.world import SimObject, default_dims
+from armlab.hardware.sim.objects import SimObject, default_dims
 from armlab.tasks.click import click_grab, click_place
 
 LARGE, SMALL = default_dims("cube", "large"), default_dims("cube", "small")

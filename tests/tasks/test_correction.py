@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from armlab.hardware.sim.world import ArmImperfections, World
+from armlab.hardware.sim.arm_model import ArmImperfections
+from armlab.hardware.sim.world import World
 from armlab.kinematics.fk import fk_pox
 from armlab.kinematics.ik import solve_ik
 from armlab.planning.correction import Correction, Sample, pad_axis

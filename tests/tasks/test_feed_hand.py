@@ -3,20 +3,25 @@ without a simulated workcell the user is asked to set it there."""
 
 from types import SimpleNamespace
 
+from armlab.hardware.sim.arm_model import ArmImperfections
 from armlab.hardware.sim.workcell import Workcell
-from armlab.hardware.sim.world import ArmImperfections
+from armlab.planning.scene import Scene
+from armlab.station.routines import Say
 from armlab.tasks.events import FEED_SPOTS, _feed
+from armlab.vision.blocks import Block, Detections
 
 
-def _planner():
-    """A planner whose first free feed spot is the second."""
-    return SimpleNamespace(free_spot=lambda size, spots: spots[1])
+def _scene() -> Scene:
+    """A scene whose first free feed spot is the second: a block stands on the first."""
+    scene = Scene()
+    scene.update(Detections((Block("red", "large", *FEED_SPOTS[0], 38.0, 0.0, 0, 0.9, 38.0),)))
+    return scene
 
 
 def test_in_simulation_the_workcell_sets_the_block_on_the_free_spot():
     workcell = Workcell(imperfections=ArmImperfections.ideal())
     try:
-        _feed(SimpleNamespace(workcell=workcell), _planner())
+        assert list(_feed(SimpleNamespace(workcell=workcell), _scene())) == []
         (block,) = workcell.world.objects
         assert (block.kind, block.size, block.x, block.y) == ("cube", "large", *FEED_SPOTS[1])
     finally:
@@ -24,6 +29,5 @@ def test_in_simulation_the_workcell_sets_the_block_on_the_free_spot():
 
 
 def test_without_a_simulated_workcell_the_user_is_asked_to_place_it():
-    said = []
-    _feed(SimpleNamespace(workcell=None, machine=SimpleNamespace(say=said.append)), _planner())
-    assert said == ["To the sky: set a large block down at x = 150, y = 150 mm"]
+    said = list(_feed(SimpleNamespace(workcell=None), _scene()))
+    assert said == [Say("To the sky: set a large block down at x = 150, y = 150 mm")]

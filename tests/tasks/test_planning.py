@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 
-from armlab.hardware.sim.world import ArmImperfections, SimObject, default_dims
+from armlab.hardware.sim.arm_model import ArmImperfections
+from armlab.hardware.sim.objects import SimObject, default_dims
 from armlab.planning.correction import Correction
 from armlab.planning.motion import current_joints
-from armlab.planning.planner import Planner
+from armlab.planning.planner import Planner, PlannerParts
 from armlab.tasks.arrange import arrange
 from armlab.tasks.layouts import Slot
 
@@ -24,12 +25,12 @@ def _near(obj, xy, tolerance=12.0):
 
 def test_a_missed_grasp_is_retried_after_looking_again(make_station, run):
     station = make_station([SimObject(1, "cube", "red", "large", 200.0, 200.0, 0.0, 0.3, LARGE)])
-    planner = Planner(station)
+    planner = Planner(PlannerParts.of(station))
     world = station.workcell.world
 
     def scenario():
         yield from planner.look()
-        block = planner.find("red", "large")
+        block = planner.scene.find("red", "large")
         world.move(1, x=block.x + 70.0)  # the block slides away after it was seen
         placed = yield from planner.transfer(block, *TARGET, 0.0)
         return f"placed at {placed.x:.0f}, {placed.y:.0f}"
@@ -44,11 +45,11 @@ def test_a_missed_grasp_is_retried_after_looking_again(make_station, run):
 def test_an_occupied_target_is_cleared_first(make_station, run):
     station = make_station([SimObject(1, "cube", "red", "large", 200.0, 200.0, 0.0, 0.0, LARGE),
                             SimObject(2, "cube", "blue", "large", *TARGET, 0.0, 0.2, LARGE)])
-    planner = Planner(station)
+    planner = Planner(PlannerParts.of(station))
 
     def scenario():
         yield from planner.look()
-        yield from planner.transfer(planner.find("red", "large"), *TARGET, 0.0, spare_spots=SPARE)
+        yield from planner.transfer(planner.scene.find("red", "large"), *TARGET, 0.0, spare_spots=SPARE)
         return "done"
 
     assert run(station, "click_grab", scenario()) == "done"
@@ -59,13 +60,13 @@ def test_an_occupied_target_is_cleared_first(make_station, run):
 
 def test_an_unreachable_target_moves_nothing_and_says_why(make_station, run):
     station = make_station([SimObject(1, "cube", "red", "large", 200.0, 200.0, 0.0, 0.0, LARGE)])
-    planner = Planner(station)
+    planner = Planner(PlannerParts.of(station))
     seen = {}
 
     def scenario():
         yield from planner.look()
         seen["q"] = current_joints(station)
-        yield from planner.transfer(planner.find("red", "large"), 650.0, 0.0, 0.0)
+        yield from planner.transfer(planner.scene.find("red", "large"), 650.0, 0.0, 0.0)
 
     status = run(station, "click_place", scenario())
     assert "cannot reach (650, 0" in status and "nothing moved" in status, status
@@ -76,7 +77,7 @@ def test_an_unreachable_target_moves_nothing_and_says_why(make_station, run):
 def test_unconfirmed_placements_are_seen_once_after_the_pass(make_station, run):
     station = make_station([SimObject(1, "cube", "red", "large", 200.0, 200.0, 0.0, 0.0, LARGE),
                             SimObject(2, "cube", "blue", "large", -200.0, 200.0, 0.0, 0.3, LARGE)])
-    planner = Planner(station)
+    planner = Planner(PlannerParts.of(station))
     slots = [Slot(*TARGET, "large"), Slot(-TARGET[0], TARGET[1], "large")]
     looks = []
     look = planner.look
@@ -105,13 +106,13 @@ def test_a_block_on_another_far_out_is_grasped_clear_of_the_one_below(make_stati
     small = default_dims("cube", "small")
     station = make_station([SimObject(1, "cube", "red", "large", -345.0, 0.0, 0.0, 0.1, LARGE),
                             SimObject(2, "cube", "green", "small", -345.0, 0.0, LARGE[2], 0.1, small)], seed=13)
-    planner = Planner(station)
+    planner = Planner(PlannerParts.of(station))
     said = []
     station.machine.subscribe(lambda state, message: said.append(message))
 
     def scenario():
         yield from planner.look()
-        yield from planner.transfer(planner.find("green", "small"), -150.0, 200.0, 0.0)
+        yield from planner.transfer(planner.scene.find("green", "small"), -150.0, 200.0, 0.0)
         return "done"
 
     assert run(station, "click_grab", scenario()) == "done"
@@ -132,13 +133,13 @@ def test_a_grasp_missed_across_the_fingers_is_taken_across_the_other_faces(make_
     station = make_station([SimObject(1, "cube", "green", "small", 150.0, 150.0, 0.0, math.pi / 4, small)],
                            imperfections=ArmImperfections.ideal())
     world = station.workcell.world
-    planner = Planner(station, correction=Correction(theta=np.array([14.0, 0, 0, 0, 0, 0, 0])))
+    planner = Planner(PlannerParts.of(station), correction=Correction(theta=np.array([14.0, 0, 0, 0, 0, 0, 0])))
     said = []
     station.machine.subscribe(lambda state, message: said.append(message))
 
     def scenario():
         yield from planner.look()
-        placed = yield from planner.transfer(planner.find("green", "small"), *TARGET, 0.0)
+        placed = yield from planner.transfer(planner.scene.find("green", "small"), *TARGET, 0.0)
         return f"placed at {placed.x:.0f}, {placed.y:.0f}"
 
     status = run(station, "click_grab", scenario())

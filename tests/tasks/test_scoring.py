@@ -2,7 +2,7 @@
 
 import math
 
-from armlab.hardware.sim.world import SimObject, default_dims
+from armlab.hardware.sim.objects import SimObject, default_dims
 from armlab.tasks import scoring
 from armlab.tasks.events import EVENTS, score, tower_limit
 

@@ -10,15 +10,18 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from armlab.board import DEFAULT_BOARD
 from armlab.errors import CalibrationError, HardwareError
 from armlab.hardware.camera import Frame
 from armlab.hardware.sim.frames import simulated_frame
+from armlab.hardware.sim.objects import SimObject, default_dims
 from armlab.hardware.sim.render import LABEL_ARM, LABEL_OBJECT, CameraModel, Renderer, lab_camera, lab_extrinsic
 from armlab.hardware.sim.scenes import SCENES, checkpoint_stacks, make_scene
+from armlab.hardware.sim.sim_board import elevated_tags
 from armlab.hardware.sim.station_look import StationLook
-from armlab.hardware.sim.world import BOARD_TAGS, SimObject, World, default_dims, elevated_tags
+from armlab.hardware.sim.world import World
 from armlab.kinematics.transforms import invert
-from armlab.planning.planner import LOOK
+from armlab.planning.approach import LOOK
 from armlab.vision.block_drawing import draw_detections
 from armlab.vision.block_scoring import column_tops, match_blocks
 from armlab.vision.block_tracker import BlockTracker
@@ -165,7 +168,7 @@ def test_pieces_of_no_block_colour_are_distractors(calibration_for):
 def test_pedestals_and_elevated_tags_are_not_blocks(calibration_for):
     tags, pedestals = elevated_tags()
     objects = [*pedestals, _cube(1, "orange", "large", 100.0, 250.0)]
-    frame, result = simulated_frame(objects, tags=BOARD_TAGS + tags, camera_seed=21, **DEPTH_ERRORS)
+    frame, result = simulated_frame(objects, tags=DEFAULT_BOARD.tags + tags, camera_seed=21, **DEPTH_ERRORS)
     detections = detect_blocks(frame, calibration_for(21))
     assert [(b.color, b.size) for b in detections.blocks] == [("orange", "large")]
     assert all(d.kind == "other" for d in detections.distractors)
@@ -186,16 +189,14 @@ def test_the_arm_is_masked_by_its_joint_angles(calibration_for):
     assert len(unmasked.blocks) == 2 and not unmasked.distractors
 
 
-@pytest.mark.parametrize("look", [pytest.param(StationLook.ideal(), id="clean"), pytest.param(
-    StationLook.sample(21), id="station", marks=pytest.mark.xfail(strict=True, reason=(
-        "known limitation: on a real station's depth noise a face's edge pixels flicker, so raw detections move up "
-        "to ~1.7 mm from frame to frame (BlockTracker smooths the live stream)")))])
+@pytest.mark.parametrize("look", [pytest.param(StationLook.ideal(), id="clean"),
+                                  pytest.param(StationLook.sample(21), id="station")])
 def test_a_still_scene_gives_the_same_detections_frame_after_frame(look, tag_detector):
     objects = make_scene("line_em_up", 3, seed=7)
     renderer = Renderer(lab_camera(21), seed=4, look=look, **DEPTH_ERRORS)
-    world = World(objects=objects, tags=BOARD_TAGS)
+    world = World(objects=objects, tags=DEFAULT_BOARD.tags)
     frames = [renderer.render(world, np.array([0.0, -1.80, 1.55, 0.8, 0.0]), 40.0) for _ in range(3)]
-    empty = renderer.render(World(tags=BOARD_TAGS), np.array([0.0, -1.80, 1.55, 0.8, 0.0]), 40.0)
+    empty = renderer.render(World(tags=DEFAULT_BOARD.tags), np.array([0.0, -1.80, 1.55, 0.8, 0.0]), 40.0)
     cal = calibrate(Frame(empty.color, empty.depth, empty.K, empty.distortion), detector=tag_detector)
     runs = [detect_blocks(Frame(r.color, r.depth, r.K, r.distortion, joints=r.joints, gripper_mm=40.0), cal)
             for r in frames]
@@ -207,17 +208,17 @@ def test_a_still_scene_gives_the_same_detections_frame_after_frame(look, tag_det
             (b.color, b.size, b.stack_level) for b in first.blocks]
         for a, b in zip(first.blocks, other.blocks, strict=True):
             assert math.dist((a.x, a.y, a.z), (b.x, b.y, b.z)) < 1.5
-            assert abs((a.yaw_deg - b.yaw_deg + 45) % 90 - 45) < 3.0
+            assert abs((a.yaw - b.yaw + math.pi / 4) % (math.pi / 2) - math.pi / 4) < math.radians(3.0)
 
 
 def test_tracker_smooths_position_and_keeps_classes_with_hysteresis():
     tracker = BlockTracker(alpha=0.5, switch_frames=3)
-    base = Block("orange", "large", 100.0, 200.0, 38.0, 44.0, 0, 0.9, 38.0)
+    base = Block("orange", "large", 100.0, 200.0, 38.0, math.radians(44.0), 0, 0.9, 38.0)
     assert tracker.update(Detections((base,))).blocks == (base,)
-    flicker = replace(base, color="red", x=102.0, yaw_deg=-44.0)
+    flicker = replace(base, color="red", x=102.0, yaw=math.radians(-44.0))
     out = tracker.update(Detections((flicker,))).blocks[0]
     assert out.color == "orange" and out.x == pytest.approx(101.0)
-    assert out.yaw_deg == pytest.approx(45.0), "yaw is blended across the ±45° wrap"
+    assert out.yaw == pytest.approx(math.pi / 4), "yaw is blended across the ±45° wrap"
     for _ in range(2):
         out = tracker.update(Detections((flicker,))).blocks[0]
     assert out.color == "red", "a class seen in three frames in a row wins"
@@ -278,8 +279,8 @@ def test_each_stage_of_an_arch_and_semicircle_rectangle_shows_its_top_piece(cali
         seen = detections.distractors[0]
         assert math.hypot(seen.x - x, seen.y - y) < 2.5
         assert abs(seen.z - top.top) < 4.0
-        axis = math.degrees(yaw) + (90.0 if top.kind == "semicircle" else 0.0)
-        assert abs((seen.yaw_deg - axis + 90.0) % 180.0 - 90.0) < 3.0
+        axis = yaw + (math.pi / 2 if top.kind == "semicircle" else 0.0)
+        assert abs((seen.yaw - axis + math.pi / 2) % math.pi - math.pi / 2) < math.radians(3.0)
 
 
 @pytest.mark.parametrize("camera_seed", [1, 3])

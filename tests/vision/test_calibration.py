@@ -5,12 +5,12 @@ import json
 import numpy as np
 import pytest
 
+from armlab.board import DEFAULT_BOARD
 from armlab.errors import BadFileError, CalibrationError
 from armlab.hardware.sim.frames import ray_plane_points, simulated_frame
 from armlab.hardware.sim.render import LABEL_ARM, LABEL_BOARD, LABEL_OBJECT
 from armlab.hardware.sim.scenes import checkpoint_stacks
 from armlab.hardware.sim.station_look import StationLook
-from armlab.hardware.sim.world import BOARD_TAGS
 from armlab.kinematics.transforms import invert
 from armlab.vision.calibration import calibrate, load_calibration, save_calibration
 from armlab.vision.camera_model import sample_depth, undistort_pixels
@@ -97,9 +97,16 @@ def test_world_to_pixel_to_world_round_trip(tag_detector):
     points = np.column_stack([rng.uniform(-400, 400, 50), rng.uniform(-150, 450, 50), rng.uniform(0, 250, 50)])
     pixels = cal.world_to_pixel(points)
     camera_z = points @ cal.T_camera_world[2, :3] + cal.T_camera_world[2, 3]
+    np.testing.assert_allclose(cal.camera_depth(points), camera_z, atol=1e-9)
     rays = undistort_pixels(pixels, cal.K, cal.distortion)
     measured_depth = (camera_z - cal.depth.offset_mm) / cal.depth.gain(rays)
     np.testing.assert_allclose(cal.pixel_to_world(pixels, measured_depth), points, atol=1e-6)
+    world_rays = cal.rays(pixels)
+    np.testing.assert_allclose(world_rays.at_depth(camera_z), points, atol=1e-6)
+    on_plane = world_rays.at_depth(world_rays.depth_on_plane(100.0))
+    np.testing.assert_allclose(on_plane[:, 2], 100.0, atol=1e-9)
+    np.testing.assert_allclose(np.cross(on_plane - world_rays.centre, points - world_rays.centre), 0.0, atol=1e-6)
+    assert np.isnan(world_rays.depth_on_plane(cal.T_world_camera[2, 3] + 10.0)).all(), "a plane above the camera"
 
 
 def test_birdseye_view_is_the_board_at_one_pixel_per_millimetre(tag_detector):
@@ -122,7 +129,7 @@ def test_no_tags_names_the_missing_ids(tag_detector):
 
 
 def test_two_tags_are_not_enough(tag_detector):
-    frame, _ = simulated_frame(look=CLEAN, tags=BOARD_TAGS[:2])
+    frame, _ = simulated_frame(look=CLEAN, tags=DEFAULT_BOARD.tags[:2])
     with pytest.raises(CalibrationError, match=r"seen \[1, 2\], missing \[3, 4\]"):
         calibrate(frame, detector=tag_detector)
 

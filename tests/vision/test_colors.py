@@ -7,7 +7,7 @@ import pytest
 
 from armlab.errors import BadFileError
 from armlab.hardware.sim.frames import simulated_frame
-from armlab.hardware.sim.world import COLOR_BGR, COLORS, SimObject, default_dims
+from armlab.hardware.sim.objects import COLOR_BGR, COLORS, SimObject, default_dims
 from armlab.vision.blocks import DetectionConfig, detect_blocks
 from armlab.vision.calibration import calibrate
 from armlab.vision.colors import (

@@ -1,6 +1,7 @@
 """``armlab detect`` on saved frame folders: the docs/architecture.md document, with and without a calibration file."""
 
 import json
+import math
 
 import pytest
 
@@ -40,7 +41,7 @@ def test_detect_prints_blocks_and_distractors_in_world_mm(frame_dir, capsys, tmp
         assert set(block) - {"below"} == {"color", "size", "x", "y", "z", "yaw_deg", "stack_level"}
         assert len(block.get("below", [])) == block["stack_level"]
         assert any(abs(block["x"] - o.x) < 3 and abs(block["y"] - o.y) < 3 and block["color"] == o.color
-                   for o in cubes)
+                   and abs((block["yaw_deg"] - math.degrees(o.yaw) + 45.0) % 90.0 - 45.0) < 3.0 for o in cubes)
     assert {d["kind"] for d in doc["distractors"]} <= {"cylinder", "triangle"}
     assert all(set(d) == {"x", "y", "z", "kind"} for d in doc["distractors"])
     assert (tmp_path / "drawn.png").stat().st_size > 0

@@ -1,7 +1,7 @@
 """How pieces in a layout meet: what rests on what, which pieces touch side by side, how far apart they are
 (world frame, mm).
 
-Pieces are ``world.SimObject`` values seen by their outlines from above (``outlines``: the footprint, or a
+Pieces are ``objects.SimObject`` values seen by their outlines from above (``outlines``: the footprint, or a
 cable's straight pieces one by one) and their vertical extent (bottom … top). Scenery (cables, hands) carries
 nothing and rests on nothing.
 """
@@ -13,7 +13,8 @@ from functools import lru_cache
 import numpy as np
 
 from armlab.hardware.sim import props
-from armlab.hardware.sim.world import SimObject, clip_polygon, convex_hull, inside_depth, polygon_area, top_face
+from armlab.hardware.sim.objects import SimObject, top_face
+from armlab.hardware.sim.polygons import clip_polygon, convex_hull, inside_depth, polygon_area
 
 REST_MM = 0.5
 """A piece whose bottom is within this of another's top (mm) rests on it, where their outlines overlap."""

@@ -7,14 +7,15 @@ import numpy as np
 from armlab.hardware.camera import Frame
 from armlab.hardware.sim.render import CameraModel, Renderer, RenderResult, lab_camera
 from armlab.hardware.sim.station_look import StationLook
-from armlab.hardware.sim.world import BOARD_TAGS, World
+from armlab.hardware.sim.world import World
 from armlab.kinematics.geometry import SLEEP
 
 
 def simulated_frame(objects=(), camera: CameraModel | None = None, camera_seed: int | None = None, joints=SLEEP,
-                    gripper_mm: float = 40.0, tags=BOARD_TAGS, noise: bool = True, seed: int = 3,
+                    gripper_mm: float = 40.0, tags=None, noise: bool = True, seed: int = 3,
                     look: StationLook | None = None, **renderer_options) -> tuple[Frame, RenderResult]:
-    """A Frame of a world holding ``objects`` (arm at ``joints``) and the RenderResult it was made from.
+    """A Frame of a world holding ``objects`` (arm at ``joints``) and ``tags`` (None: the board's) and the
+    RenderResult it was made from.
 
     ``camera`` defaults to the lab camera ``lab_camera(camera_seed)``; ``look`` is the station's look (None: a
     real station's, ``StationLook.sample(camera_seed or 0)``, so that frames of one camera seed come from one

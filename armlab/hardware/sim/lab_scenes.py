@@ -14,14 +14,14 @@
   hand reaching in over the board from its nearest edge, above everything under it.
 
 ``level`` (1–3) sets the crowding: more pieces, closer together (``GROUP_GAP_MM``). Every layout passes
-``layout_check.layout_problems`` and keeps pieces inside the board, sideways within the board layout's extent,
+``layout_check.layout_problems`` and keeps pieces inside the board (the board layout's extent),
 off its fixtures (the rails), off the tags by ``scenes.TAG_CLEARANCE`` but where one deliberately touches a
 tag's edge, and ``ARM_MARGIN_MM`` from the sleeping arm; only cables and hands run off the board. Pieces that
 touch are ``TOUCH_GAP_MM`` apart.
 
-``edge_clutter`` adds what lies round real boards to an event layout: cables across the board's corners and a
-tool near its edge, all beyond ``CLUTTER_REACH_MM`` from the waist axis, clear of the layout and of the default
-elevated-tag pedestals.
+``edge_clutter`` adds what lies round real boards to an event layout: cables over the board's left, right or far
+edge and a tool near its edge, all beyond ``CLUTTER_REACH_MM`` from the waist axis, clear of the layout and of the
+default elevated-tag pedestals (which stand in the lab board's corners).
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ from armlab.board import DEFAULT_BOARD, BoardLayout
 from armlab.hardware.sim import props
 from armlab.hardware.sim.contacts import REST_MM, apart, gap, outlines, overlap, polygon_gap, vertical_overlap
 from armlab.hardware.sim.layout_check import (
+    board_outline,
     clear_of_arm,
     covers,
     layout_problems,
@@ -44,17 +45,11 @@ from armlab.hardware.sim.layout_check import (
     stands,
     tag_square,
 )
+from armlab.hardware.sim.objects import COLORS, SimObject, default_dims
+from armlab.hardware.sim.polygons import inside_depth
 from armlab.hardware.sim.render import TABLE_Z
 from armlab.hardware.sim.scenes import TAG_CLEARANCE, TOUCH_GAP_MM
-from armlab.hardware.sim.world import (
-    BOARD_TAGS,
-    COLORS,
-    BoardSpec,
-    SimObject,
-    default_dims,
-    elevated_tags,
-    inside_depth,
-)
+from armlab.hardware.sim.sim_board import elevated_tags
 
 OTHER_COLORS = ("cyan", "black", "pink", "white")
 """Colours of real pieces that are not one of the six block colours."""
@@ -71,8 +66,8 @@ CLUTTER_REACH_MM = 430.0
 """Event clutter keeps this far (mm) from the waist axis: beyond the arm's working region."""
 CLUTTER_GAP_MM = 20.0
 """Free space (mm) between event clutter and the layout, the pedestals and itself."""
-CLUTTER_CORNER_CUT_MM = (40.0, 130.0)
-"""How far from a corner (mm) event clutter's cables come onto the board and leave it."""
+CORNER_CUT_MM = (60.0, 220.0)
+"""How far from a corner (mm) a cable across it comes onto the board and leaves it."""
 TRIES = 300
 """Random spots tried for a group before it is left out."""
 CORD_OFF_BOARD_MM = (15.0, 70.0)
@@ -194,14 +189,12 @@ def _stack(rng: np.random.Generator, pieces: list[SimObject], style: str) -> lis
 class _Placer:
     """A layout being built: what is on the board so far and the rules every new group keeps."""
 
-    def __init__(self, rng: np.random.Generator, gap_mm: float, board: BoardSpec | None = None,
-                 layout: BoardLayout = DEFAULT_BOARD, objects=(), min_reach: float = 0.0):
+    def __init__(self, rng: np.random.Generator, gap_mm: float, board: BoardLayout = DEFAULT_BOARD, objects=(),
+                 min_reach: float = 0.0):
         self.rng, self.gap = rng, gap_mm
-        self.board = board or BoardSpec()
-        b = self.board
-        self.x_range = (max(b.x_min, layout.extent_x[0]), min(b.x_max, layout.extent_x[1]))
+        self.board = board
         m = FIXTURE_MARGIN_MM
-        self.fixtures = [rectangle((f.x[0] - m, f.x[1] + m), (f.y[0] - m, f.y[1] + m)) for f in layout.fixtures]
+        self.fixtures = [rectangle((f.x[0] - m, f.x[1] + m), (f.y[0] - m, f.y[1] + m)) for f in board.fixtures]
         self.objects: list[SimObject] = list(objects)
         self.min_reach = min_reach
         self.first_id = max((o.id for o in self.objects), default=0) + 1
@@ -209,8 +202,9 @@ class _Placer:
 
     def _inside(self, obj: SimObject) -> bool:
         poly = obj.footprint
-        return bool(self.x_range[0] <= poly[:, 0].min() and poly[:, 0].max() <= self.x_range[1]
-                    and self.board.y_min <= poly[:, 1].min() and poly[:, 1].max() <= self.board.y_max)
+        (x_min, x_max), (y_min, y_max) = self.board.extent_x, self.board.extent_y
+        return bool(x_min <= poly[:, 0].min() and poly[:, 0].max() <= x_max
+                    and y_min <= poly[:, 1].min() and poly[:, 1].max() <= y_max)
 
     def _reach_ok(self, obj: SimObject) -> bool:
         if not self.min_reach:
@@ -218,10 +212,9 @@ class _Placer:
         points = (np.asarray(obj.path)[:, :2] + (obj.x, obj.y)) if obj.kind == "cable" else obj.footprint
         return bool(np.hypot(points[:, 0], points[:, 1]).min() >= self.min_reach)
 
-    @staticmethod
-    def _tags_ok(obj: SimObject, touching_tag: int | None) -> bool:
+    def _tags_ok(self, obj: SimObject, touching_tag: int | None) -> bool:
         """Off every tag, and ``TAG_CLEARANCE`` from those it is not meant to touch (a hand only off them)."""
-        for tag in BOARD_TAGS:
+        for tag in self.board.tags:
             square = tag_square(tag)
             if math.hypot(obj.x - tag.x, obj.y - tag.y) > obj.radius + tag.printed_mm + TAG_CLEARANCE:
                 continue
@@ -237,7 +230,7 @@ class _Placer:
         for obj in group:
             if not obj.scenery and (not self._inside(obj) or any(covers(obj, f) for f in self.fixtures)):
                 return False
-            if not (self._reach_ok(obj) and clear_of_arm(obj, self.board, ARM_MARGIN_MM)
+            if not (self._reach_ok(obj) and clear_of_arm(obj, ARM_MARGIN_MM)
                     and self._tags_ok(obj, touching_tag)):
                 return False
             for other in self.objects:
@@ -257,8 +250,9 @@ class _Placer:
 
     def spot(self, margin: float = 0.0) -> tuple[float, float]:
         """A random point of the board's piece area."""
-        return (float(self.rng.uniform(self.x_range[0] + margin, self.x_range[1] - margin)),
-                float(self.rng.uniform(self.board.y_min + margin, self.board.y_max - margin)))
+        (x_min, x_max), (y_min, y_max) = self.board.extent_x, self.board.extent_y
+        return (float(self.rng.uniform(x_min + margin, x_max - margin)),
+                float(self.rng.uniform(y_min + margin, y_max - margin)))
 
     def place(self, group: list[SimObject], yaw: float | None = None) -> list[SimObject] | None:
         """``group`` at the first random spot (and yaw, unless given) where it fits; None when none does."""
@@ -279,11 +273,11 @@ class _Placer:
 
 def _against_tag(placer: _Placer, piece: SimObject) -> list[SimObject] | None:
     """``piece`` square to a board tag, one face touching the edge of its printed square."""
-    rng = placer.rng
+    rng, tags = placer.rng, placer.board.tags
 
     def candidates():
         for _ in range(TRIES):
-            tag = BOARD_TAGS[int(rng.integers(len(BOARD_TAGS)))]
+            tag = tags[int(rng.integers(len(tags)))]
             side = rng.integers(4) * math.pi / 2 + tag.yaw
             normal, along = np.array([math.cos(side), math.sin(side)]), np.array([-math.sin(side), math.cos(side)])
             centre = (np.array([tag.x, tag.y]) + normal * (tag.printed_mm / 2 + TOUCH_GAP_MM + piece.dims[0] / 2)
@@ -295,12 +289,12 @@ def _against_tag(placer: _Placer, piece: SimObject) -> list[SimObject] | None:
 
 def _against_edge(placer: _Placer, piece: SimObject) -> list[SimObject] | None:
     """``piece`` square to the board, touching its near or far edge."""
-    b, rng = placer.board, placer.rng
+    (y_min, y_max), rng = placer.board.extent_y, placer.rng
     inset = TOUCH_GAP_MM + piece.dims[1] / 2
 
     def candidates():
         for _ in range(TRIES):
-            y = b.y_max - inset if rng.random() < 0.6 else b.y_min + inset
+            y = y_max - inset if rng.random() < 0.6 else y_min + inset
             yield _moved([piece], placer.spot(piece.radius)[0], y, 0.0), None
 
     return placer.place_first(candidates())
@@ -321,12 +315,13 @@ def _bezier(a: np.ndarray, control: np.ndarray, b: np.ndarray, n: int) -> np.nda
     return (1 - t) ** 2 * a + 2 * (1 - t) * t * control + t**2 * b
 
 
-def _corner_cable(board: BoardSpec, rng: np.random.Generator, color: str, cut=(60.0, 220.0)) -> SimObject:
+def _corner_cable(board: BoardLayout, rng: np.random.Generator, color: str) -> SimObject:
     """A cable that crosses one of the board's corners: on at one edge, a bowed curve, off at the other, each
-    ``cut`` (a range, mm) from the corner."""
+    ``CORNER_CUT_MM`` from the corner."""
     sx, sy = rng.choice([-1.0, 1.0], size=2)
-    corner = np.array([board.x_max if sx > 0 else board.x_min, board.y_max if sy > 0 else board.y_min])
-    a, b = rng.uniform(*cut, size=2)
+    (x_min, x_max), (y_min, y_max) = board.extent_x, board.extent_y
+    corner = np.array([x_max if sx > 0 else x_min, y_max if sy > 0 else y_min])
+    a, b = rng.uniform(*CORNER_CUT_MM, size=2)
     on_side = corner + (0.0, -sy * a)
     on_end = corner + (-sx * b, 0.0)
     control = corner - np.array([sx, sy]) * rng.uniform(0.2, 0.9) * min(a, b)
@@ -335,15 +330,16 @@ def _corner_cable(board: BoardSpec, rng: np.random.Generator, color: str, cut=(6
     return props.cable(-1, points, color)
 
 
-def _edge_cable(board: BoardSpec, rng: np.random.Generator, color: str) -> SimObject:
+def _edge_cable(board: BoardLayout, rng: np.random.Generator, color: str) -> SimObject:
     """A cable that comes over the board's left, right or far edge and ends on the board."""
     edge = int(rng.integers(3))
+    (x_min, x_max), (y_min, y_max) = board.extent_x, board.extent_y
     if edge < 2:
         outward = np.array([-1.0, 0.0]) if edge == 0 else np.array([1.0, 0.0])
-        start = np.array([board.x_min if edge == 0 else board.x_max, rng.uniform(board.y_min + 50, board.y_max - 50)])
+        start = np.array([x_min if edge == 0 else x_max, rng.uniform(y_min + 50, y_max - 50)])
     else:
         outward = np.array([0.0, 1.0])
-        start = np.array([rng.uniform(board.x_min + 50, board.x_max - 50), board.y_max])
+        start = np.array([rng.uniform(x_min + 50, x_max - 50), y_max])
     heading = math.atan2(-outward[1], -outward[0]) + rng.uniform(-0.5, 0.5)
     curve = [start]
     for _ in range(int(rng.integers(2, 6))):
@@ -353,16 +349,15 @@ def _edge_cable(board: BoardSpec, rng: np.random.Generator, color: str) -> SimOb
     return props.cable(-1, points, color)
 
 
-def _cable(placer: _Placer, corner_share: float, cut=(60.0, 220.0)) -> list[SimObject] | None:
-    """A cable across the board's edge (across a corner, ``cut`` from it, with probability ``corner_share``)
-    where it fits, the part of it on the board within the board."""
-    rng = placer.rng
-    b = placer.board
-    board = rectangle((b.x_min, b.x_max), (b.y_min, b.y_max))
+def _cable(placer: _Placer, corner_share: float) -> list[SimObject] | None:
+    """A cable across the board's edge (across a corner with probability ``corner_share``) where it fits, the
+    part of it on the board within the board."""
+    rng, b = placer.rng, placer.board
+    board = board_outline(b)
     for _ in range(TRIES):
         color = str(rng.choice(("black", "gray", "white", "cyan")))
         corner = rng.random() < corner_share
-        group = [_corner_cable(b, rng, color, cut) if corner else _edge_cable(b, rng, color)]
+        group = [_corner_cable(b, rng, color) if corner else _edge_cable(b, rng, color)]
         on_board = [p for p in np.asarray(group[0].path) + (group[0].x, group[0].y, 0.0) if p[2] == 0.0]
         if min(inside_depth(board, p) for p in on_board) >= -1e-9 and placer.fits(group):
             return placer.add(group)
@@ -521,24 +516,24 @@ def lab_scene(name: str, level: int = 1, seed: int = 0) -> list[SimObject]:
         raise ValueError(f"scene {name!r} has levels {scene.levels}, not {level}")
     placer = _Placer(np.random.default_rng([seed, level, zlib.crc32(name.encode())]), GROUP_GAP_MM[level])
     scene.fill(level, placer)
-    return _checked(placer.objects, f"{name} level {level} seed {seed}")
+    return _checked(placer.objects, f"{name} level {level} seed {seed}", placer.board)
 
 
-def edge_clutter(objects, rng: np.random.Generator, board: BoardSpec | None = None) -> list[SimObject]:
-    """Cables across the board's corners and a tool near its edge, for an event layout ``objects``: the new
-    pieces only (ids after the layout's), all beyond ``CLUTTER_REACH_MM`` from the waist axis."""
+def edge_clutter(objects, rng: np.random.Generator, board: BoardLayout = DEFAULT_BOARD) -> list[SimObject]:
+    """Cables over the board's edges and a tool near one, for an event layout ``objects``: the new pieces only
+    (ids after the layout's), all beyond ``CLUTTER_REACH_MM`` from the waist axis."""
     _, pedestals = elevated_tags()
     placer = _Placer(rng, CLUTTER_GAP_MM, board, objects=[*objects, *pedestals], min_reach=CLUTTER_REACH_MM)
     placer.first_id = max((o.id for o in objects), default=0) + 1
     for _ in range(int(rng.integers(1, 3))):
-        _cable(placer, corner_share=1.0, cut=CLUTTER_CORNER_CUT_MM)
+        _cable(placer, corner_share=0.0)
     placer.place([_tool(rng)], yaw=float(rng.uniform(-math.pi, math.pi)))
-    _checked([*objects, *placer.added], "the layout with edge clutter")
+    _checked([*objects, *placer.added], "the layout with edge clutter", board)
     return placer.added
 
 
-def _checked(objects: list[SimObject], what: str) -> list[SimObject]:
-    problems = layout_problems(objects)
+def _checked(objects: list[SimObject], what: str, board: BoardLayout) -> list[SimObject]:
+    problems = layout_problems(objects, board)
     if problems:
         raise AssertionError(f"{what} is not a valid layout: {'; '.join(problems)}")
     return objects

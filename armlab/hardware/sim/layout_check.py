@@ -16,6 +16,7 @@ from functools import cache
 
 import numpy as np
 
+from armlab.board import DEFAULT_BOARD, MOUNT_X_MM, MOUNT_Y_MM, BoardLayout
 from armlab.hardware.sim.contacts import (
     contact,
     outlines,
@@ -25,17 +26,9 @@ from armlab.hardware.sim.contacts import (
     supporters,
     vertical_overlap,
 )
+from armlab.hardware.sim.objects import SimObject
+from armlab.hardware.sim.polygons import clip_polygon, convex_hull, inside_depth, polygon_area, polygon_centroid
 from armlab.hardware.sim.props import box_corners
-from armlab.hardware.sim.world import (
-    BOARD_TAGS,
-    BoardSpec,
-    SimObject,
-    clip_polygon,
-    convex_hull,
-    inside_depth,
-    polygon_area,
-    polygon_centroid,
-)
 from armlab.kinematics.arm_shape import arm_solids
 from armlab.kinematics.geometry import SLEEP
 
@@ -46,6 +39,11 @@ AREA_TOLERANCE_MM2 = 1e-6
 def rectangle(x: tuple[float, float], y: tuple[float, float]) -> np.ndarray:
     """The axis-aligned rectangle x0…x1 × y0…y1 (world mm) as a counter-clockwise polygon."""
     return np.array([[x[0], y[0]], [x[1], y[0]], [x[1], y[1]], [x[0], y[1]]], float)
+
+
+def board_outline(board: BoardLayout) -> np.ndarray:
+    """The board's extent (world mm) as a counter-clockwise polygon."""
+    return rectangle(board.extent_x, board.extent_y)
 
 
 def tag_square(tag) -> np.ndarray:
@@ -87,10 +85,10 @@ def arm_prisms(joints: tuple[float, ...] = tuple(SLEEP), gripper_mm: float = 40.
     return tuple(prisms)
 
 
-def clear_of_arm(obj: SimObject, board: BoardSpec, margin: float = 0.0, prisms=None) -> bool:
+def clear_of_arm(obj: SimObject, margin: float = 0.0, prisms=None) -> bool:
     """True when ``obj`` keeps off the arm's mount area and at least ``margin`` mm from the arm's ``prisms``
     (default: the sleeping arm's)."""
-    if covers(obj, rectangle(board.mount_x, board.mount_y)):
+    if covers(obj, rectangle(MOUNT_X_MM, MOUNT_Y_MM)):
         return False
     for prism in prisms or arm_prisms():
         if obj.bottom >= prism.top + margin or obj.top <= prism.bottom - margin:
@@ -102,11 +100,12 @@ def clear_of_arm(obj: SimObject, board: BoardSpec, margin: float = 0.0, prisms=N
     return True
 
 
-def on_board(obj: SimObject, board: BoardSpec) -> bool:
-    """True when ``obj``'s footprint lies within the board."""
+def on_board(obj: SimObject, board: BoardLayout = DEFAULT_BOARD) -> bool:
+    """True when ``obj``'s footprint lies within the board's extent."""
     poly = obj.footprint
-    return bool(poly[:, 0].min() >= board.x_min - TOLERANCE_MM and poly[:, 0].max() <= board.x_max + TOLERANCE_MM
-                and poly[:, 1].min() >= board.y_min - TOLERANCE_MM and poly[:, 1].max() <= board.y_max + TOLERANCE_MM)
+    (x_min, x_max), (y_min, y_max) = board.extent_x, board.extent_y
+    return bool(poly[:, 0].min() >= x_min - TOLERANCE_MM and poly[:, 0].max() <= x_max + TOLERANCE_MM
+                and poly[:, 1].min() >= y_min - TOLERANCE_MM and poly[:, 1].max() <= y_max + TOLERANCE_MM)
 
 
 def centre_of_mass(objects) -> np.ndarray:
@@ -131,10 +130,10 @@ def stands(obj: SimObject, objects) -> bool:
     return bool(inside_depth(base, centre_of_mass(carried)) >= 0.0)
 
 
-def _cable_problems(cable: SimObject, board: BoardSpec) -> list[str]:
+def _cable_problems(cable: SimObject, board: BoardLayout) -> list[str]:
     """A cable's points on the board lie on it (z 0), those beyond its edge by more than the cord's diameter
     lower; its pieces that go lower lie off it."""
-    inner = rectangle((board.x_min, board.x_max), (board.y_min, board.y_max))
+    inner = board_outline(board)
     path = np.asarray(cable.path, float) + (cable.x, cable.y, 0.0)
     problems = []
     for p in path:
@@ -150,10 +149,9 @@ def _cable_problems(cable: SimObject, board: BoardSpec) -> list[str]:
     return problems
 
 
-def layout_problems(objects, board: BoardSpec | None = None, tags=BOARD_TAGS, arm=None) -> list[str]:
-    """Everything that makes a layout physically invalid (module docstring), one sentence each; empty when it
-    is valid. ``arm``: the arm's prisms (``arm_prisms``; default the sleeping arm's)."""
-    board = board or BoardSpec()
+def layout_problems(objects, board: BoardLayout = DEFAULT_BOARD, arm=None) -> list[str]:
+    """Everything that makes a layout on ``board`` physically invalid (module docstring), one sentence each;
+    empty when it is valid. ``arm``: the arm's prisms (``arm_prisms``; default the sleeping arm's)."""
     objects = list(objects)
     problems = []
     ids = [o.id for o in objects]
@@ -171,9 +169,9 @@ def layout_problems(objects, board: BoardSpec | None = None, tags=BOARD_TAGS, ar
                 problems.append(f"{what} floats: its bottom is at {obj.bottom:.1f} mm with nothing under it")
             elif not stands(obj, bodies):
                 problems.append(f"{what} would topple: its centre of mass is not over where it rests")
-        if obj.kind != "hand" and any(covers(obj, tag_square(t)) for t in tags):
+        if obj.kind != "hand" and any(covers(obj, tag_square(t)) for t in board.tags):
             problems.append(f"{what} lies on an AprilTag")
-        if not clear_of_arm(obj, board, prisms=arm):
+        if not clear_of_arm(obj, prisms=arm):
             problems.append(f"{what} is in the way of the arm")
     for i, a in enumerate(objects):
         for b in objects[i + 1:]:

@@ -17,9 +17,9 @@ import numpy as np
 
 from armlab.board import DEFAULT_BOARD
 from armlab.hardware.sim.frames import simulated_frame
+from armlab.hardware.sim.objects import COLORS, SimObject, default_dims
 from armlab.hardware.sim.render import LABEL_OBJECT, CameraModel
 from armlab.hardware.sim.station_look import StationLook
-from armlab.hardware.sim.world import COLORS, SimObject, default_dims
 from armlab.vision.calibration import Calibration, calibrate
 from armlab.vision.color_balance import frame_balance
 from armlab.vision.face_statistics import TopFace

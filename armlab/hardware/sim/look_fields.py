@@ -4,7 +4,7 @@ pixel of the ideal image, H×W float32 unless said; world frame mm, image px).
 
 Each field is drawn once per renderer (or per board), seeded by the look, and shaped so that the statistics the
 look was measured with (``armlab.vision.look_statistics``) read the look's values: the light is scaled to a
-median of 1 over the board's grid, the mottle holds nothing a fit of the light would take for light, the table's
+median of 1 over the board (its extent), the mottle holds nothing a fit of the light would take for light, the table's
 colour and grain are the look's over the band beside the board where they were measured.
 """
 
@@ -15,8 +15,8 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
+from armlab.board import DEFAULT_BOARD, MOUNT_X_MM, MOUNT_Y_MM, BoardLayout
 from armlab.hardware.sim.station_look import StationLook
-from armlab.hardware.sim.world import BoardSpec
 from armlab.vision.look_statistics import TABLE_BAND_MM
 
 MOUNT_MARGIN_MM = 25.0
@@ -52,21 +52,23 @@ def plane_xy(model) -> tuple[np.ndarray, np.ndarray]:
     return (C[0] + reach * rays[0]).astype(np.float32), (C[1] + reach * rays[1]).astype(np.float32)
 
 
-def grid_region(model, board: BoardSpec) -> np.ndarray:
-    """Pixels (bool) whose rays meet the board plane within the board's grid, off the arm's mount."""
+def board_region(model, board: BoardLayout) -> np.ndarray:
+    """Pixels (bool) whose rays meet the board plane within the board's extent, off the arm's mount."""
     x, y = plane_xy(model)
-    mount = (np.abs(x - np.mean(board.mount_x)) <= np.ptp(board.mount_x) / 2 + MOUNT_MARGIN_MM) \
-        & (y <= board.mount_y[1] + MOUNT_MARGIN_MM)
-    inside = (x >= board.grid_x_min) & (x <= board.grid_x_max) & (y >= board.grid_y_min) & (y <= board.grid_y_max)
+    (x0, x1), (y0, y1) = board.extent_x, board.extent_y
+    mount = (np.abs(x - np.mean(MOUNT_X_MM)) <= np.ptp(MOUNT_X_MM) / 2 + MOUNT_MARGIN_MM) \
+        & (y <= MOUNT_Y_MM[1] + MOUNT_MARGIN_MM)
+    inside = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
     return inside & ~mount
 
 
-def table_band(model, board: BoardSpec) -> np.ndarray:
-    """Pixels (bool) beside the board's grid where the looks measured the table (``TABLE_BAND_MM``)."""
+def table_band(model, board: BoardLayout) -> np.ndarray:
+    """Pixels (bool) beside the board's extent where the looks measured the table (``TABLE_BAND_MM``)."""
     x, y = plane_xy(model)
+    (x0, x1), (y0, y1) = board.extent_x, board.extent_y
     near, far = TABLE_BAND_MM
-    beside = np.maximum(board.grid_x_min - x, x - board.grid_x_max)
-    return (beside > near) & (beside < far) & (y >= board.grid_y_min) & (y <= board.grid_y_max)
+    beside = np.maximum(x0 - x, x - x1)
+    return (beside > near) & (beside < far) & (y >= y0) & (y <= y1)
 
 
 def _uv(shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
@@ -77,11 +79,11 @@ def _uv(shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
 
 def light_field(model, look: StationLook) -> np.ndarray:
     """The gain (H×W×3) of a look's light: 1 + g_x·u + g_y·v − k·(u² + v²), scaled to a median of 1 over the
-    lab board's grid (where the look's colours were measured)."""
+    lab board (where the look's colours were measured)."""
     u, v = _uv((model.height, model.width))
     gx, gy = look.light_gradient
     field = 1.0 + gx * u + gy * v - look.vignette * (u * u + v * v)
-    field /= np.median(field[grid_region(model, BoardSpec())])
+    field /= np.median(field[board_region(model, DEFAULT_BOARD)])
     return np.repeat(field[..., None], 3, axis=2).astype(np.float32)
 
 
@@ -103,7 +105,7 @@ def _relative_spread(values: np.ndarray) -> float:
     return 1.4826 * float(np.median(np.abs(values - middle))) / middle
 
 
-def table_grain(look: StationLook, model, board: BoardSpec, light: np.ndarray) -> np.ndarray | None:
+def table_grain(look: StationLook, model, board: BoardLayout, light: np.ndarray) -> np.ndarray | None:
     """The gain of the table's grain (None: none), scaled so that under the ``light`` (H×W×3 gain) the table
     beside the board varies as much as the look says (the light's own variation there counts toward it)."""
     if look.table_grain <= 0:
@@ -126,7 +128,7 @@ def table_grain(look: StationLook, model, board: BoardSpec, light: np.ndarray) -
     return 1.0 + np.float32((low + high) / 2) * grain
 
 
-def table_bgr(look: StationLook, model, board: BoardSpec, light: np.ndarray, grain: np.ndarray | None
+def table_bgr(look: StationLook, model, board: BoardLayout, light: np.ndarray, grain: np.ndarray | None
               ) -> tuple[int, int, int]:
     """The table's colour before its ``grain`` and the ``light`` (H×W×3 gain): the look's (the median the
     camera saw beside the board) over the median of grain × light there, where the look gives them."""
@@ -138,16 +140,16 @@ def table_bgr(look: StationLook, model, board: BoardSpec, light: np.ndarray, gra
     return tuple(int(round(c)) for c in np.clip(bgr, 0, 255))
 
 
-def surface_gain(look: StationLook, model, board: BoardSpec, on_board: np.ndarray, on_table: np.ndarray,
+def surface_gain(look: StationLook, model, board: BoardLayout, on_board: np.ndarray, on_table: np.ndarray,
                  grain: np.ndarray | None) -> np.ndarray | None:
     """The gain of a board layer's slow variation (None: none): the board's mottle where ``on_board``, with
-    nothing a fit of the light over the grid would take for light; the table's ``grain`` where ``on_table``."""
+    nothing a fit of the light over the board would take for light; the table's ``grain`` where ``on_table``."""
     if look.board_mottle <= 0 and grain is None:
         return None
     gain = np.ones(on_board.shape, np.float32)
     if look.board_mottle > 0:
         mottle = smooth_noise(np.random.default_rng([look.seed, 3]), on_board.shape, look.board_mottle_px)
-        mottle = without_light(mottle, on_board & grid_region(model, board))
+        mottle = without_light(mottle, on_board & board_region(model, board))
         np.copyto(gain, 1.0 + np.float32(look.board_mottle) * mottle, where=on_board)
     if grain is not None:
         np.copyto(gain, grain, where=on_table)

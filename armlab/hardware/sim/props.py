@@ -2,7 +2,7 @@
 
 A prop is a ``SimObject`` of a kind in ``PROP_KINDS``; ``parts`` gives the boxes and cylinders it is drawn with,
 in the object's own frame (origin at the centre of its bottom face, z up, x along its length), all inside its
-bounding box (``world.SimObject.corners``). How the world treats props: ``armlab.hardware.sim.world``.
+bounding box (``objects.SimObject.corners``). How the world treats props: ``armlab.hardware.sim.objects``.
 
 - ``screwdriver`` (dims: length, handle diameter, handle diameter): a handle in the object's colour over the
   back 45 % of its length (−x), a 6 mm steel shaft on the handle's axis for the rest.
@@ -24,7 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armlab.hardware.sim.world import TOOL_KINDS, BoardSpec, SimObject, default_dims
+from armlab.board import BoardLayout
+from armlab.hardware.sim.objects import TOOL_KINDS, SimObject, default_dims
 from armlab.kinematics.transforms import rot_y, rot_z, transform
 
 PROP_KINDS = (*TOOL_KINDS, "cable", "hand")
@@ -41,7 +42,7 @@ PALM_MM = 95.0
 class Part:
     """A box or a cylinder (axis along its local z) of a prop: ``pose`` is T_object_part at the part's centre,
     ``half_extents`` (mm) half its size along local x, y, z (a cylinder: radius, radius, half its length),
-    ``color`` a name of ``world.COLOR_BGR``."""
+    ``color`` a name of ``objects.COLOR_BGR``."""
 
     shape: str
     pose: np.ndarray
@@ -157,13 +158,14 @@ HAND_OFF_BOARD_MM = 20.0
 """A reaching hand's fingertips start and end this far beyond the board's edge (mm)."""
 
 
-def entry_point(board: BoardSpec, target) -> tuple[float, float]:
+def entry_point(board: BoardLayout, target) -> tuple[float, float]:
     """Where a hand comes from to reach ``target`` (x, y mm): just beyond the nearest of the board's left, right
     and far edges (the arm stands at the near one)."""
     x, y = target
-    options = [(x - board.x_min, (board.x_min - HAND_OFF_BOARD_MM, y)),
-               (board.x_max - x, (board.x_max + HAND_OFF_BOARD_MM, y)),
-               (board.y_max - y, (x, board.y_max + HAND_OFF_BOARD_MM))]
+    (x_min, x_max), y_max = board.extent_x, board.extent_y[1]
+    options = [(x - x_min, (x_min - HAND_OFF_BOARD_MM, y)),
+               (x_max - x, (x_max + HAND_OFF_BOARD_MM, y)),
+               (y_max - y, (x, y_max + HAND_OFF_BOARD_MM))]
     return min(options)[1]
 
 
@@ -203,7 +205,7 @@ class HandVisit:
         return hand(self.object_id, entry + share * (target - entry), heading, self.height, self.sleeve)
 
 
-def hand_visit(object_id: int, board: BoardSpec, target, height: float, start: float, **timing) -> HandVisit:
+def hand_visit(object_id: int, board: BoardLayout, target, height: float, start: float, **timing) -> HandVisit:
     """A ``HandVisit`` to ``target`` from the nearest edge of ``board`` (``timing``: reach_s, stay_s, withdraw_s,
     sleeve)."""
     return HandVisit(object_id, entry_point(board, target), (float(target[0]), float(target[1])), float(height),

@@ -23,8 +23,10 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
+from armlab.board import MOUNT_X_MM, MOUNT_Y_MM, BoardLayout
 from armlab.hardware.sim import look_fields
-from armlab.hardware.sim import world as world_model
+from armlab.hardware.sim.objects import ARCH_CUT_RATIO, COLOR_BGR
+from armlab.hardware.sim.sim_board import BoardLook, horizontal_lines, vertical_lines
 from armlab.hardware.sim.station_look import RAMP_PER_BLUR, StationLook
 from armlab.hardware.sim.tags import detection_cells, tag_bitmap
 from armlab.kinematics.arm_shape import arm_solids
@@ -189,7 +191,7 @@ def _circle(r: float, start: float, stop: float, n: int) -> np.ndarray:
 def _arch(dx: float, dy: float, h: float):
     """A box with a half-cylinder cut from its underside (``world.ARCH_CUT_RATIO``), profile in x-z."""
     w = dx / 2
-    r = world_model.ARCH_CUT_RATIO * w
+    r = ARCH_CUT_RATIO * w
     arc = _circle(r, math.pi, 0.0, 9)
     outline = np.vstack([[[-w, 0.0]], arc, [[w, 0.0], [w, h], [-w, h]]])
     caps = [np.array([[-w, 0.0], [-r, 0.0], [-r, h], [-w, h]]), np.array([[r, 0.0], [w, 0.0], [w, h], [r, h]])]
@@ -200,7 +202,7 @@ def _arch(dx: float, dy: float, h: float):
 @lru_cache(maxsize=256)
 def local_mesh(kind: str, dims: tuple[float, float, float]):
     """An object's packed faces (vertices, starts, normals) in its own frame (origin at its bottom-face centre,
-    z up); ``dims`` = (dx, dy, h) mm as ``world.SimObject`` defines them."""
+    z up); ``dims`` = (dx, dy, h) mm as ``objects.SimObject`` defines them."""
     dx, dy, h = (float(v) for v in dims)
     if kind == "cylinder":
         c = _circle(dx / 2, 0.0, 2 * math.pi, CYLINDER_SIDES + 1)[:-1]
@@ -243,10 +245,10 @@ def object_mesh(obj) -> Mesh:
     label = LABEL_OBJECT + int(obj.id)
     if obj.kind in props.PROP_KINDS:
         T = obj.pose()
-        return Mesh.join(_posed(_solid_mesh(p.shape, p.half_extents), T @ p.pose, world_model.COLOR_BGR[p.color], label)
+        return Mesh.join(_posed(_solid_mesh(p.shape, p.half_extents), T @ p.pose, COLOR_BGR[p.color], label)
                          for p in props.parts(obj))
     local = local_mesh(obj.kind, tuple(obj.dims))
-    return _posed(local, obj.pose(), world_model.COLOR_BGR[obj.color], label)
+    return _posed(local, obj.pose(), COLOR_BGR[obj.color], label)
 
 
 def arm_mesh(joints, gripper_mm: float, geometry: ArmGeometry = RX200) -> Mesh:
@@ -390,7 +392,9 @@ class _Rasteriser:
 
 def _paint_band(texture: np.ndarray, start: float, stop: float, bgr) -> None:
     """Paint the columns ``start`` … ``stop`` (texel boundaries, fractional) of a texture view (rows × columns × 3,
-    in place) in ``bgr``: whole columns wholly, the column at either end in the share of it the band covers."""
+    in place) in ``bgr``: whole columns wholly, the column at either end in the share of it the band covers; what
+    lies beyond the texture's edges is left out."""
+    start, stop = max(start, 0.0), min(stop, float(texture.shape[1]))
     first, last = math.ceil(start), math.floor(stop)
     texture[:, first:last] = bgr
     for index, share in ((first - 1, first - start), (last, stop - last)):
@@ -399,38 +403,35 @@ def _paint_band(texture: np.ndarray, start: float, stop: float, bgr) -> None:
             texture[:, index] = np.round(blend).astype(np.uint8)
 
 
-def board_texture(board) -> tuple[np.ndarray, np.ndarray]:
-    """The board's top-down texture (BGR, ``BOARD_PX_PER_MM``, row 0 at y_max) and T_world_texture-centre.
+def board_texture(board: BoardLayout, look: BoardLook) -> tuple[np.ndarray, np.ndarray]:
+    """The top-down texture (BGR, ``BOARD_PX_PER_MM``, row 0 at the far edge) of a board's extent drawn in
+    ``look``, and T_world_texture-centre.
 
-    Draws the surface, the grid lines the ``BoardSpec`` lists (each spanning the grid's extent; a texel a line
-    covers in part takes its colour in part) and the dark mount area around the arm's base.
+    Draws the surface, the grid lines (``sim_board``; each across the whole board, a texel a line covers in part
+    taking its colour in part) and the dark mount area around the arm's base.
     """
     s = 1.0 / BOARD_PX_PER_MM
-    cols, rows = round((board.x_max - board.x_min) / s), round((board.y_max - board.y_min) / s)
+    (x_min, x_max), (y_min, y_max) = board.extent_x, board.extent_y
+    cols, rows = round((x_max - x_min) / s), round((y_max - y_min) / s)
     tex = np.empty((rows, cols, 3), np.uint8)
-    tex[:] = board.board_bgr
+    tex[:] = look.board_bgr
 
     def col(x):
         """Index of the texel boundary at world x."""
-        return round((x - board.x_min) / s)
+        return round((x - x_min) / s)
 
     def row(y):
         """Index of the texel boundary at world y."""
-        return round((board.y_max - y) / s)
+        return round((y_max - y) / s)
 
-    half = board.line_width_mm / 2
-    rows_spanned = slice(row(board.grid_y_max + half), row(board.grid_y_min - half))
-    cols_spanned = slice(col(board.grid_x_min - half), col(board.grid_x_max + half))
-    for x in board.vertical_lines():
-        _paint_band(tex[rows_spanned], (x - half - board.x_min) / s, (x + half - board.x_min) / s, board.line_bgr)
-    for y in board.horizontal_lines():
-        _paint_band(tex[:, cols_spanned].swapaxes(0, 1), (board.y_max - y - half) / s, (board.y_max - y + half) / s,
-                    board.line_bgr)
-    tex[row(board.mount_y[1]) : row(board.mount_y[0]), col(board.mount_x[0]) : col(board.mount_x[1])] = (
-        board.mount_bgr
-    )
+    half = look.line_width_mm / 2
+    for x in vertical_lines(board):
+        _paint_band(tex, (x - half - x_min) / s, (x + half - x_min) / s, look.line_bgr)
+    for y in horizontal_lines(board):
+        _paint_band(tex.swapaxes(0, 1), (y_max - y - half) / s, (y_max - y + half) / s, look.line_bgr)
+    tex[row(MOUNT_Y_MM[1]) : row(MOUNT_Y_MM[0]), col(MOUNT_X_MM[0]) : col(MOUNT_X_MM[1])] = look.mount_bgr
     tex = cv2.GaussianBlur(tex, (0, 0), 0.7)
-    centre = ((board.x_min + board.x_max) / 2, (board.y_min + board.y_max) / 2, 0.0)
+    centre = ((x_min + x_max) / 2, (y_min + y_max) / 2, 0.0)
     return tex, transform(translation=centre)
 
 
@@ -481,7 +482,7 @@ def _look_mesh(obj, look: StationLook) -> Mesh:
     albedo = look.block_albedo(obj.color, obj.id)
     if albedo is None:
         return mesh
-    ratio = mesh.colors / np.maximum(np.asarray(world_model.COLOR_BGR[obj.color], float), 1e-9)
+    ratio = mesh.colors / np.maximum(np.asarray(COLOR_BGR[obj.color], float), 1e-9)
     own = np.ptp(ratio, axis=1) < 1e-9
     colors = mesh.colors.copy()
     colors[own] = look.face_shade(mesh.normals[own, 2])[:, None] * albedo
@@ -552,13 +553,13 @@ class Renderer:
     def _object_mesh(self, obj) -> Mesh:
         return _look_mesh(obj, self.look) if self.look.block_colors else object_mesh(obj)
 
-    def _board_spec(self, board):
-        """The world's board with the look's colours and line width where the look gives them."""
+    def _board_look(self) -> BoardLook:
+        """The simulator's board look with the station look's colours and line width where it gives them."""
         look = self.look
         changes = {"board_bgr": look.board_bgr, "line_bgr": look.line_bgr, "line_width_mm": look.line_width_mm}
         changes = {k: tuple(int(round(c)) for c in v) if isinstance(v, tuple) else v
                    for k, v in changes.items() if v is not None}
-        return replace(board, **changes) if changes else board
+        return BoardLook(**changes)
 
     def _static_gain(self, labels: np.ndarray) -> np.ndarray | None:
         """The look's texture over a static scene (H×W float32; None: none): the board's mottle and the table's
@@ -589,7 +590,7 @@ class Renderer:
             grain = look_fields.table_grain(look, self.model, board, self._gain)
             table_bgr = look_fields.table_bgr(look, self.model, board, self._gain, grain)
             self._raster.draw_plane(buf, transform(translation=(0.0, 0.0, look.table_z_mm)), table_bgr, LABEL_TABLE)
-            tex, T_board = board_texture(self._board_spec(board))
+            tex, T_board = board_texture(board, self._board_look())
             self._raster.draw_texture(buf, T_board, tex, 1.0 / BOARD_PX_PER_MM, LABEL_BOARD)
             self._board_gain = look_fields.surface_gain(look, self.model, board, buf.labels == LABEL_BOARD,
                                                         buf.labels == LABEL_TABLE, grain)

@@ -10,7 +10,7 @@ block is within 2 mm (in x and y) and 5° of the bottom one.
 Two options make an event layout more like a real one; both are off by default, and off they leave every layout
 exactly as it is: ``touching`` sets single cubes of one size side by side in rows of two or three (each touching
 the next, ``TOUCH_GAP_MM`` apart; every cube still follows the rules above), ``clutter`` adds cables
-across the board's corners and a tool near its edge beyond the arm's working region (``lab_scenes.edge_clutter``;
+over the board's edges and a tool near one beyond the arm's working region (``lab_scenes.edge_clutter``;
 the layout's own objects stay the same). ``make_scene`` also makes the lab scenes for vision
 (``lab_scenes.LAB_SCENES``).
 """
@@ -24,7 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armlab.hardware.sim.world import BOARD_TAGS, COLORS, BoardSpec, SimObject, default_dims
+from armlab.board import DEFAULT_BOARD, BoardLayout, in_mount_area
+from armlab.hardware.sim.objects import COLORS, SimObject, default_dims
 from armlab.kinematics.fk import fk_pox
 from armlab.kinematics.geometry import SLEEP
 
@@ -243,30 +244,31 @@ def _column_radius(column: list[Piece]) -> float:
     return radius + (math.sqrt(2.0) * STACK_JITTER_MM if len(column) > 1 else 0.0)
 
 
-def _in_region(region: str, x: float, y: float, r: float) -> bool:
+def _in_region(region: str, x: float, y: float, r: float, board: BoardLayout) -> bool:
     if region == "front":
         return y - r >= 0.0
     if region == "inside_tags":
-        xs, ys = [t.x for t in BOARD_TAGS], [t.y for t in BOARD_TAGS]
+        xs, ys = [t.x for t in board.tags], [t.y for t in board.tags]
         return min(xs) + r <= x <= max(xs) - r and min(ys) + r <= y <= max(ys) - r
     if region == "anywhere":
         return True
     raise ValueError(f"unknown start region {region!r}")
 
 
-def _allowed(x: float, y: float, r: float, tall: bool, region: str, board: BoardSpec) -> bool:
+def _allowed(x: float, y: float, r: float, tall: bool, region: str, board: BoardLayout) -> bool:
     """True when a column of footprint radius ``r`` at (x, y) is reachable, on the board, in ``region``, off the
     tags and clear of the mount area and of the sleeping gripper."""
     reach = math.hypot(x, y)
     if not REACH_MIN <= reach <= (REACH_MAX_TALL if tall else REACH_MAX):
         return False
-    if not (board.x_min + r <= x <= board.x_max - r and board.y_min + r <= y <= board.y_max - r):
+    (x_min, x_max), (y_min, y_max) = board.extent_x, board.extent_y
+    if not (x_min + r <= x <= x_max - r and y_min + r <= y <= y_max - r):
         return False
-    if board.in_mount_area(x, y, margin=r + COLUMN_GAP) or not _in_region(region, x, y, r):
+    if in_mount_area(x, y, margin=r + COLUMN_GAP) or not _in_region(region, x, y, r, board):
         return False
     if math.hypot(x - SLEEP_TIP_XY[0], y - SLEEP_TIP_XY[1]) < SLEEP_CLEARANCE + r:
         return False
-    return all(math.hypot(x - t.x, y - t.y) >= r + t.printed_mm / math.sqrt(2.0) + TAG_CLEARANCE for t in BOARD_TAGS)
+    return all(math.hypot(x - t.x, y - t.y) >= r + t.printed_mm / math.sqrt(2.0) + TAG_CLEARANCE for t in board.tags)
 
 
 def _side_by_side(columns: list[list[Piece]], rng: np.random.Generator) -> list[list[list[Piece]]]:
@@ -283,14 +285,14 @@ def _side_by_side(columns: list[list[Piece]], rng: np.random.Generator) -> list[
 
 
 def _place_row(unit: list[list[Piece]], placed: list, spec: SceneSpec, rng: np.random.Generator,
-               board: BoardSpec) -> list[tuple[float, float, float, float]]:
+               board: BoardLayout) -> list[tuple[float, float, float, float]]:
     """Spots (x, y, yaw, radius) for a row of single cubes side by side, each touching the next, every cube
     allowed by the rules and ``COLUMN_GAP`` from the columns ``placed``."""
     r = _column_radius(unit[0])
     kind, _, size = unit[0][0]
     pitch = default_dims(kind, size)[0] + TOUCH_GAP_MM
     for _ in range(5000):
-        x, y = rng.uniform(board.x_min, board.x_max), rng.uniform(board.y_min, board.y_max)
+        x, y = rng.uniform(*board.extent_x), rng.uniform(*board.extent_y)
         yaw = rng.uniform(-math.pi / 4, math.pi / 4)
         offsets = (np.arange(len(unit)) - (len(unit) - 1) / 2) * pitch
         spots = [(x + k * math.cos(yaw), y + k * math.sin(yaw), yaw, r) for k in offsets]
@@ -301,11 +303,10 @@ def _place_row(unit: list[list[Piece]], placed: list, spec: SceneSpec, rng: np.r
     raise RuntimeError(f"no room for a row of {len(unit)} cubes in region {spec.region!r}")
 
 
-def layout(spec: SceneSpec, rng: np.random.Generator, board: BoardSpec | None = None,
+def layout(spec: SceneSpec, rng: np.random.Generator, board: BoardLayout = DEFAULT_BOARD,
            touching: bool = False) -> list[SimObject]:
-    """Place the columns of ``spec`` at random non-overlapping spots allowed by the rules; ids start at 1. With
-    ``touching``, single cubes of one size go side by side in rows (module docstring)."""
-    board = board or BoardSpec()
+    """Place the columns of ``spec`` at random non-overlapping spots of ``board`` allowed by the rules; ids start
+    at 1. With ``touching``, single cubes of one size go side by side in rows (module docstring)."""
     columns = _columns(spec, rng)
     placed: list[tuple[float, float, float]] = []
     objects: list[SimObject] = []
@@ -319,7 +320,7 @@ def layout(spec: SceneSpec, rng: np.random.Generator, board: BoardSpec | None = 
         column = unit[0]
         r = _column_radius(column)
         for _ in range(5000):
-            x, y = rng.uniform(board.x_min, board.x_max), rng.uniform(board.y_min, board.y_max)
+            x, y = rng.uniform(*board.extent_x), rng.uniform(*board.extent_y)
             clear = all(math.hypot(x - px, y - py) >= r + pr + COLUMN_GAP for px, py, pr in placed)
             if clear and _allowed(x, y, r, len(column) > 2, spec.region, board):
                 break

@@ -37,6 +37,7 @@ from armlab.hardware.control_table import (
     XL430_W250,
     XM430_W350,
     load_register_name,
+    position_to_radians,
     table_for,
     to_signed,
     to_unsigned,
@@ -54,7 +55,8 @@ CURRENT_MODE, VELOCITY_MODE, POSITION_MODE, EXTENDED_POSITION_MODE, CURRENT_POSI
     0, 1, 3, 4, 5, 16)
 POSITION_MODES = (POSITION_MODE, EXTENDED_POSITION_MODE, CURRENT_POSITION_MODE)
 
-COUNTS_PER_TURN = 4096
+COUNTS_PER_TURN = round(2.0 * math.pi / POSITION_RAD_PER_COUNT)
+"""Position counts in one turn of the shaft."""
 COUNTS_S_PER_VELOCITY_UNIT = 0.229 * COUNTS_PER_TURN / 60.0
 """Present/Goal Velocity and velocity-based Profile Velocity unit (0.229 rpm) in counts/s."""
 COUNTS_S2_PER_ACCEL_UNIT = 214.577 * COUNTS_PER_TURN / 3600.0
@@ -91,6 +93,12 @@ _DRIVE_MODE_BITS = 0x0D
 _GAIN_MAX = 16383
 
 
+def position_counts(angle_rad: float) -> float:
+    """Present/Goal Position counts, not rounded, for a joint angle (rad): the inverse of
+    ``control_table.position_to_radians``."""
+    return POSITION_CENTRE + angle_rad / POSITION_RAD_PER_COUNT
+
+
 class VirtualServo:
     """A virtual X-series servo.
 
@@ -99,7 +107,7 @@ class VirtualServo:
     methods (``read``, ``write``, …) from its I/O thread.
     """
 
-    def __init__(self, servo_id: int, model: int, *, shaft_position: float = 2048.0, name: str = ""):
+    def __init__(self, servo_id: int, model: int, *, shaft_position: float = float(POSITION_CENTRE), name: str = ""):
         self._model = model
         try:
             self._table = table_for(model)
@@ -146,7 +154,7 @@ class VirtualServo:
         """Angle in rad a reader of Present Position computes: (present − 2048)·2π/4096, in this servo's frame."""
         with self._lock:
             self._update()
-            return (self._to_present(self._shaft) - POSITION_CENTRE) * POSITION_RAD_PER_COUNT
+            return position_to_radians(self._to_present(self._shaft))
 
     def move_by_hand(self, angle_rad: float) -> None:
         """Turn the shaft by hand so that ``joint_angle()`` reads ``angle_rad``; only while torque is off.
@@ -160,7 +168,7 @@ class VirtualServo:
                     raise HardwareError(
                         f"servo {servo._label()} has torque on and cannot be moved by hand; "
                         "write Torque_Enable = 0 first")
-            self._shaft = self._to_shaft(POSITION_CENTRE + angle_rad / POSITION_RAD_PER_COUNT)
+            self._shaft = self._to_shaft(position_counts(angle_rad))
             for other, total in self._coupled:
                 with other._lock:
                     other._update()
@@ -174,14 +182,13 @@ class VirtualServo:
         with self._lock:
             self._update()
             self._stall_present = (
-                None if lower_angle_rad is None else POSITION_CENTRE + lower_angle_rad / POSITION_RAD_PER_COUNT)
+                None if lower_angle_rad is None else position_counts(lower_angle_rad))
 
     def set_travel(self, lower_angle_rad: float, upper_angle_rad: float) -> None:
         """Mechanical end stops (joint_angle frame, rad) of what the servo drives, e.g. the gripper fingers'
         rails: the servo cannot turn beyond them, whatever its goal or position limits."""
         with self._lock:
-            self._travel = (POSITION_CENTRE + lower_angle_rad / POSITION_RAD_PER_COUNT,
-                            POSITION_CENTRE + upper_angle_rad / POSITION_RAD_PER_COUNT)
+            self._travel = (position_counts(lower_angle_rad), position_counts(upper_angle_rad))
 
     def inject_hardware_error(self, bits: int) -> None:
         """Latch Hardware Error Status bits (e.g. 0x20 overload) until reboot; status packets carry Alert.

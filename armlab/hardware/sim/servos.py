@@ -27,9 +27,16 @@ from collections.abc import Callable, Iterable, Set
 
 from armlab.clock import Clock
 from armlab.errors import HardwareError
-from armlab.hardware.control_table import POSITION_RAD_PER_COUNT, XL430_W250, XM430_W350
+from armlab.hardware.control_table import XL430_W250, XM430_W350
 from armlab.hardware.sim import protocol2 as p2
-from armlab.hardware.sim.servo_model import CRC_ERROR, INSTRUCTION_ERROR, VirtualServo, couple_mirrored
+from armlab.hardware.sim.servo_model import (
+    COUNTS_PER_TURN,
+    CRC_ERROR,
+    INSTRUCTION_ERROR,
+    VirtualServo,
+    couple_mirrored,
+    position_counts,
+)
 from armlab.kinematics.gripper import CLOSED_ANGLE, OPEN_ANGLE
 
 __all__ = ["VirtualServo", "VirtualServoChain", "rx200_chain", "RX200_JOINTS", "RX200_MODELS"]
@@ -406,9 +413,9 @@ def rx200_chain(clock: Clock, models: dict[int, int] | None = None) -> VirtualSe
     chosen = {**RX200_MODELS, **(models or {})}
     shafts = {}
     for servo_id, angle in _SLEEP_POSE.items():
-        counts = 2048 + angle / POSITION_RAD_PER_COUNT
-        shafts[servo_id] = 4096 - counts if servo_id in _REVERSED_BY_INTERBOTIX else counts
-    mirror_total = 4096 + SHADOW_MECHANICAL_OFFSET
+        counts = position_counts(angle)
+        shafts[servo_id] = COUNTS_PER_TURN - counts if servo_id in _REVERSED_BY_INTERBOTIX else counts
+    mirror_total = COUNTS_PER_TURN + SHADOW_MECHANICAL_OFFSET
     shafts[3] = mirror_total - shafts[2]
     servos = [VirtualServo(i, chosen[i], shaft_position=shafts[i], name=RX200_JOINTS[i]) for i in sorted(shafts)]
     for servo in servos:

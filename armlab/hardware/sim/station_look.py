@@ -71,7 +71,7 @@ class StationLook:
     """How one station looks to its camera (8-bit BGR levels, mm, px; shares are fractions).
 
     Board: ``board_bgr`` (its cells as the camera sees them, median), ``line_bgr`` (the grid lines' darkest) and
-    ``line_width_mm`` (None: the world's ``BoardSpec``'s), ``board_mottle`` (σ of the cells' slow brightness
+    ``line_width_mm`` (each None: ``sim_board.BoardLook``'s), ``board_mottle`` (σ of the cells' slow brightness
     variation, a share) blurred by ``board_mottle_px`` (σ, px). Table: ``table_bgr`` (median beside the board),
     ``table_grain`` blurred by ``table_grain_px`` (likewise), ``table_z_mm`` (its top against the board's,
     < 0). Light: the field 1 + g_x·u + g_y·v − k·(u² + v²) over u, v ∈ [−½, ½] across the image, with
@@ -128,7 +128,7 @@ class StationLook:
 
     @classmethod
     def ideal(cls) -> StationLook:
-        """The simulator's own look: the world's board, today's table, seeded lighting variation, reference block
+        """The simulator's own look: its own board look, today's table, seeded lighting variation, reference block
         albedos, white depth noise, a hole on each side of depth jumps, no blur, tilt, bias or registration."""
         from armlab.hardware.sim import render
 

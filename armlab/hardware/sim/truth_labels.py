@@ -21,19 +21,13 @@ import math
 import cv2
 import numpy as np
 
+from armlab.board import DEFAULT_BOARD, BoardLayout
 from armlab.hardware.sim import props
 from armlab.hardware.sim.contacts import TOUCH_MM, column_below, contact, polygon_gap, touching
-from armlab.hardware.sim.layout_check import on_board, rectangle, tag_square
+from armlab.hardware.sim.layout_check import board_outline, on_board, tag_square
+from armlab.hardware.sim.objects import COLORS, SimObject
+from armlab.hardware.sim.polygons import convex_hull, inside_depth, polygon_centroid
 from armlab.hardware.sim.render import LABEL_OBJECT, LABEL_TAG, CameraModel, RenderResult
-from armlab.hardware.sim.world import (
-    BOARD_TAGS,
-    COLORS,
-    BoardSpec,
-    SimObject,
-    convex_hull,
-    inside_depth,
-    polygon_centroid,
-)
 from armlab.vision.truth import LABEL_COLOR, Piece, Truth
 
 VISIBLE_SHARE = 0.6
@@ -102,12 +96,13 @@ def _describe(obj: SimObject) -> str:
     return f"{obj.size} {color} {obj.kind}{pose} (object {obj.id})"
 
 
-def _against(obj: SimObject, board: BoardSpec, tags) -> list[str]:
+def _against(obj: SimObject, board: BoardLayout) -> list[str]:
     """Where ``obj`` stands against a tag's edge or the board's edge."""
-    where = [f"against tag {t.id}" for t in tags if polygon_gap(obj.footprint, tag_square(t)) <= TOUCH_MM]
+    where = [f"against tag {t.id}" for t in board.tags if polygon_gap(obj.footprint, tag_square(t)) <= TOUCH_MM]
     poly = obj.footprint
-    edges = {"left": poly[:, 0].min() - board.x_min, "right": board.x_max - poly[:, 0].max(),
-             "near": poly[:, 1].min() - board.y_min, "far": board.y_max - poly[:, 1].max()}
+    (x_min, x_max), (y_min, y_max) = board.extent_x, board.extent_y
+    edges = {"left": poly[:, 0].min() - x_min, "right": x_max - poly[:, 0].max(),
+             "near": poly[:, 1].min() - y_min, "far": y_max - poly[:, 1].max()}
     return where + [f"against the board's {name} edge" for name, d in edges.items() if d <= TOUCH_MM]
 
 
@@ -117,9 +112,8 @@ def _hand_note(hand: SimObject) -> str:
     return f"a hand and forearm reaching in from the board's {edge} edge, {hand.bottom:.0f} mm above the board"
 
 
-def frame_truth(result: RenderResult, board: BoardSpec | None = None, tags=BOARD_TAGS) -> Truth:
-    """The labels of a rendered frame (module docstring); ``board`` and ``tags`` are the world's."""
-    board = board or BoardSpec()
+def frame_truth(result: RenderResult, board: BoardLayout = DEFAULT_BOARD) -> Truth:
+    """The labels of a rendered frame (module docstring); ``board`` is the world's (its tags the board tags)."""
     camera = _camera(result)
     objects = list(result.objects)
     pieces = [o for o in objects if o.kind not in EXCLUDED_KINDS]
@@ -137,22 +131,22 @@ def frame_truth(result: RenderResult, board: BoardSpec | None = None, tags=BOARD
         unsure += share < VISIBLE_SHARE
         u, v = camera.project(_face_centre(face)[None])[0][0]
         for depth, obj in enumerate(column):
-            labelled.append(_label(obj, column, depth, share, (u, v), camera, pieces, board, tags))
+            labelled.append(_label(obj, column, depth, share, (u, v), camera, pieces, board))
     excluded = ["the RX200 arm (bottom centre)"]
     excluded += [_hand_note(o) for o in objects if o.kind == "hand"]
     excluded += [f"elevated-tag pedestal (object {o.id})" for o in objects if o.kind == "pedestal"]
     notes = LABELLER_NOTES + (f" This frame: {unsure} columns unsure, {hidden} left out as hidden."
                               if unsure or hidden else "")
-    return Truth(tuple(labelled), _tags_in_view(camera, result.labels, tags) >= 3, tuple(excluded), notes)
+    return Truth(tuple(labelled), _tags_in_view(camera, result.labels, board.tags) >= 3, tuple(excluded), notes)
 
 
 def _label(obj: SimObject, column: list[SimObject], depth: int, share: float, uv, camera: CameraModel,
-           pieces: list[SimObject], board: BoardSpec, tags) -> Piece:
+           pieces: list[SimObject], board: BoardLayout) -> Piece:
     """The label of ``obj``, ``depth`` pieces under its column's top (``column[0]``)."""
     kind, color, size = _kind_color_size(obj)
     centre = _face_centre(top_patch(obj))
     notes = [_describe(obj), f"top {obj.top:.0f} mm above the board"]
-    notes += _against(obj, board, tags) if on_board(obj, board) else ["runs off the board"]
+    notes += _against(obj, board) if on_board(obj, board) else ["runs off the board"]
     if obj.kind == "cube" and obj.upright:
         notes.append(f"turned {(math.degrees(obj.yaw) + 45.0) % 90.0 - 45.0:.0f}°")
     if depth:
@@ -161,7 +155,7 @@ def _label(obj: SimObject, column: list[SimObject], depth: int, share: float, uv
     if share < VISIBLE_SHARE:
         kind = "unsure"
         notes.append(f"only {share:.0%} of its column's top face shows (under the arm or a hand)")
-    over_board = inside_depth(rectangle((board.x_min, board.x_max), (board.y_min, board.y_max)), centre) >= -1e-6
+    over_board = inside_depth(board_outline(board), centre) >= -1e-6
     return Piece(float(uv[0]), float(uv[1]), kind, color, size, len(column) - 1 - depth, bool(over_board),
                  any(touching(obj, o) for o in pieces), "; ".join(notes))
 

@@ -18,10 +18,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from armlab.board import DEFAULT_BOARD, BoardLayout
 from armlab.clock import Clock
+from armlab.hardware.sim.arm_model import ArmImperfections
+from armlab.hardware.sim.objects import SimObject, default_dims
 from armlab.hardware.sim.props import hand_visit
 from armlab.hardware.sim.servos import rx200_chain
-from armlab.hardware.sim.world import BOARD_TAGS, ArmImperfections, SimObject, World, default_dims, elevated_tags
+from armlab.hardware.sim.sim_board import elevated_tags
+from armlab.hardware.sim.world import World
 from armlab.kinematics.gripper import opening_from_angle
 from armlab.sim_clock import SimClock
 
@@ -40,9 +44,10 @@ FEED_HAND_HEIGHT_MM = 60.0
 
 class Workcell:
     """A simulated RX200 workcell: ``clock`` (a new unpaced SimClock by default), ``chain`` (open its
-    ``port_name`` with the real dynamixel-sdk) and ``world``: the objects of ``scene``, the board tags and, for
-    ``tag_spots`` {tag id: (x, y, height) mm} (e.g. ``world.ELEVATED_TAG_SPOTS``), elevated tags on pedestals.
-    ``imperfections`` defaults to ``ArmImperfections.realistic(seed)``; ``servo_models`` as for ``rx200_chain``.
+    ``port_name`` with the real dynamixel-sdk) and ``world``: the objects of ``scene`` on ``board`` with its tags
+    and, for ``tag_spots`` {tag id: (x, y, height) mm} (e.g. ``sim_board.ELEVATED_TAG_SPOTS``), elevated tags on
+    pedestals. ``imperfections`` defaults to ``ArmImperfections.realistic(seed)``; ``servo_models`` as for
+    ``rx200_chain``.
     """
 
     def __init__(
@@ -53,6 +58,7 @@ class Workcell:
         seed: int = 0,
         tag_spots: dict[int, tuple[float, float, float]] | None = None,
         servo_models: dict[int, int] | None = None,
+        board: BoardLayout = DEFAULT_BOARD,
     ):
         self.clock = clock if clock is not None else SimClock()
         self.chain = rx200_chain(self.clock, servo_models)
@@ -61,7 +67,8 @@ class Workcell:
         extra_tags, pedestals = elevated_tags(tag_spots) if tag_spots else ((), ())
         self.world = World(
             objects=[*pedestals, *(scene or ())],
-            tags=BOARD_TAGS + extra_tags,
+            tags=board.tags + extra_tags,
+            board=board,
             imperfections=imperfections if imperfections is not None else ArmImperfections.realistic(seed),
             gripper_servo=self._gripper,
         )
