@@ -332,15 +332,3 @@ def run_label(args: argparse.Namespace) -> int:
     tool.resize(1280, 760)
     tool.show()
     return app.exec()
-
-
-def main(argv: list[str] | None = None) -> int:
-    from armlab.cli.label import add_arguments
-
-    parser = argparse.ArgumentParser(prog="python -m armlab.gui.label_tool", description=__doc__.splitlines()[0])
-    add_arguments(parser)
-    return run_label(parser.parse_args(argv))
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -9,7 +9,8 @@ import pytest
 from PyQt6.QtCore import QPoint, Qt, QTimer
 from PyQt6.QtWidgets import QApplication, QMessageBox
 
-from armlab.gui.label_tool import LabelTool, main
+from armlab.cli.main import main
+from armlab.gui.label_tool import LabelTool
 from armlab.hardware.frame_folder import save_frame
 from armlab.hardware.sim.frames import simulated_frame
 from armlab.hardware.sim.scenes import make_scene
@@ -147,11 +148,11 @@ def test_closing_with_unsaved_edits_asks_and_can_be_cancelled(qtbot, tool):
 
 
 def test_the_command_reports_a_bad_folder_or_truth_json(tmp_path, capsys, scene):
-    assert main([str(tmp_path / "missing")]) == 1
+    assert main(["label", str(tmp_path / "missing")]) == 1
     err = capsys.readouterr().err
     assert err.startswith("armlab: ") and "missing" in err
     folder = save_frame(scene[0], tmp_path / "frame")
     (folder / TRUTH_FILE).write_text("{not json")
-    assert main([str(folder)]) == 1
+    assert main(["label", str(folder)]) == 1
     assert TRUTH_FILE in capsys.readouterr().err
     assert (folder / TRUTH_FILE).read_text() == "{not json"
