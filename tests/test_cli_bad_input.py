@@ -7,10 +7,10 @@ import os
 import shutil
 
 import pytest
+from cli_helpers import run
 
 from armlab.board import BOARDS_DIR
 from armlab.cli.arguments import USAGE_ERROR
-from armlab.cli.main import main
 from armlab.errors import ArmLabError
 from armlab.hardware.frame_folder import load_frame, save_frame
 from armlab.hardware.sim.frames import simulated_frame
@@ -33,16 +33,6 @@ def record(frame_dir, tmp_path_factory):
     path = tmp_path_factory.mktemp("record") / "calibration.json"
     save_calibration(path, calibrate(load_frame(frame_dir)))
     return json.loads(path.read_text())
-
-
-def run(capsys, *argv):
-    """(exit status, stdout, stderr) of ``armlab ARGV``, argparse's exits included."""
-    try:
-        status = main([str(a) for a in argv])
-    except SystemExit as exit_:
-        status = exit_.code
-    captured = capsys.readouterr()
-    return status, captured.out, captured.err
 
 
 def fails(capsys, *argv, status: int = 1) -> str:

@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import pytest
+from cli_helpers import run
 
 from armlab.cli.arguments import USAGE_ERROR
 from armlab.cli.main import main
@@ -20,16 +21,6 @@ def frame_dir(tmp_path_factory):
     frame, _ = simulated_frame()
     save_frame(frame, folder)
     return folder
-
-
-def run(capsys, *argv):
-    """(exit status, stdout, stderr) of ``armlab ARGV``, argparse's exits included."""
-    try:
-        status = main([str(a) for a in argv])
-    except SystemExit as exit_:
-        status = exit_.code
-    captured = capsys.readouterr()
-    return status, captured.out, captured.err
 
 
 def test_tune_help_names_its_frame_folder_and_files(capsys):
