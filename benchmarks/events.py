@@ -3,9 +3,10 @@ each seed's camera a real station's look; ``--ideal-camera`` for the clean rende
 
 Prints, per event and level: runs fully successful (full points inside the time limit, and inside the target
 time where one is set), mean score out of the maximum, mean and worst time (simulated s), and for To the sky
-the mean tower beside the arm's kinematic limit (from the IK). Every run that is not fully successful is printed
-with its seed and status. Exits non-zero when a run is not fully successful. ``--busy N`` keeps N processes
-spinning on the CPU beside the runs: simulated time makes the results the same, only slower to come.
+the towers (mean, fewest, most blocks) beside the arm's top-placement limit (from the IK) and the class record.
+Every run that is not fully successful is printed with its seed and status. Exits non-zero when a run is not
+fully successful. ``--busy N`` keeps N processes spinning on the CPU beside the runs: simulated time makes the
+results the same, only slower to come.
 
     python benchmarks/events.py [--seeds 20] [--events pick_n_sort,line_em_up] [--levels 1,2] [--busy 2]
                                 [--ideal-camera]
@@ -21,6 +22,7 @@ import time
 
 from armlab.cli.event import run_event
 from armlab.tasks.events import EVENTS, tower_limit
+from armlab.tasks.scoring import SKY_CLASS_RECORD, tower_from_points
 
 TARGET_S = {("pick_n_sort", 3): 90.0}
 """Target times (simulated s) stricter than the event's time limit."""
@@ -53,7 +55,8 @@ def main(argv=None) -> int:
 def _run(args) -> int:
     names = [n.strip() for n in args.events.split(",") if n.strip()]
     levels = {int(v) for v in args.levels.split(",")}
-    print(f"To the sky: the arm's kinematic limit is a tower of {tower_limit()} large blocks (class record 20)")
+    print(f"To the sky: the arm's top-placement limit is a tower of {tower_limit()} large blocks (class record "
+          f"{SKY_CLASS_RECORD})")
     print(f"{'event':14s} {'L':>2s} {'success':>8s} {'score':>14s} {'mean s':>7s} {'worst s':>8s} {'limit':>6s} "
           f"{'target':>6s}  notes")
     all_ok = True
@@ -74,7 +77,9 @@ def _run(args) -> int:
             times = [r["time_s"] for r in results]
             note = f"{time.perf_counter() - began:.0f} s wall"
             if name == "to_the_sky":
-                note += f"; tower {statistics.mean(r['score'] for r in results):.0f} pts of {results[0]['max_score']}"
+                towers = [tower_from_points(r["score"]) for r in results]
+                note += (f"; tower mean {statistics.mean(towers):.1f}, fewest {min(towers)}, most {max(towers)} blocks "
+                         f"(top-placement limit {tower_limit()}, class record {SKY_CLASS_RECORD})")
             print(f"{name:14s} {level:2d} {ok:4d}/{len(results):<3d} "
                   f"{statistics.mean(r['score'] for r in results):7.1f}/{results[0]['max_score']:<6d} "
                   f"{statistics.mean(times):7.1f} {max(times):8.1f} {event.time_limit_s:6.0f} "

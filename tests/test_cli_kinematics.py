@@ -131,3 +131,16 @@ def test_ik_help_gives_the_argument_order_and_units(capsys):
     text = " ".join(capsys.readouterr().out.split())
     assert "X Y Z" in text and "mm in the world frame" in text
     assert "degrees below horizontal" in text and "only with --pitch" in text
+
+
+def test_the_command_list_and_help_give_the_order_units_output_and_an_example(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    listing = " ".join(capsys.readouterr().out.split())
+    assert "for WAIST SHOULDER ELBOW WRIST_ANGLE WRIST_ROTATE in degrees" in listing
+    assert "for a tip position X Y Z (mm, world frame)" in listing
+    for command, example in (("fk", "armlab fk 0 0 0 0 0"), ("ik", "armlab ik 300 325 10")):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        text = " ".join(capsys.readouterr().out.split())
+        assert "Prints JSON" in text and example in text

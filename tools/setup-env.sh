@@ -71,6 +71,10 @@ armlab_install_project() {
     return 0
   fi
   armlab_say "installing the station and its dependencies into .venv (first run takes a few minutes)"
+  # ./start --from-launcher defines armlab_notify (tools/launcher-feedback.sh): show this on the desktop too.
+  if declare -F armlab_notify >/dev/null; then
+    armlab_notify info "Setting up: installing the station and its dependencies; the first start takes a few minutes"
+  fi
   local log="$armlab_venv/setup.log"
   if ! { "$armlab_venv/bin/python" -m pip install --disable-pip-version-check --upgrade pip \
       && (cd "$armlab_root" && "$armlab_venv/bin/python" -m pip install --disable-pip-version-check -e "$spec"); } \

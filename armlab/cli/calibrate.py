@@ -49,7 +49,8 @@ def add_calibrate_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``calibrate`` subcommand to an ``argparse`` subparsers object."""
     parser = subparsers.add_parser("calibrate", help="camera calibration from a saved frame folder (prints the "
                                    "record)")
-    parser.add_argument("frame_dir", help="frame folder (color.png, depth.png, camera.json)")
+    parser.add_argument("frame_dir", metavar="FRAME_DIR", help="the frame folder that holds color.png, depth.png "
+                        "and camera.json (the folder, not a file in it)")
     parser.add_argument("--method", choices=("pnp", "rigid"), default="pnp")
     parser.add_argument("--board", metavar="NAME_OR_FILE", help="board layout: a name in resources/boards or a "
                         "layout JSON file (default rob550, the lab's)")

@@ -125,10 +125,14 @@ def run_ik(args: argparse.Namespace) -> int:
 
 def add_fk_parser(sub) -> None:
     """Add ``armlab fk`` to the command line's subparsers ``sub``."""
-    fk = sub.add_parser("fk", help="gripper tip pose for five joint angles (degrees)",
-                        description="The gripper tip's pose for five joint angles: x, y, z in mm in the world "
-                        "frame (origin on the board at the waist axis, +x right, +y forward, +z up) and ZYZ Euler "
-                        "angles φ, θ, ψ in degrees.")
+    fk = sub.add_parser("fk", help="gripper tip pose (x, y, z mm; ZYZ degrees) for WAIST SHOULDER ELBOW "
+                        "WRIST_ANGLE WRIST_ROTATE in degrees",
+                        description="The gripper tip's pose for five joint angles given in degrees, in the order "
+                        "WAIST SHOULDER ELBOW WRIST_ANGLE WRIST_ROTATE: x, y, z in mm in the world frame (origin on "
+                        "the board at the waist axis, +x right, +y forward, +z up) and ZYZ Euler angles φ, θ, ψ in "
+                        "degrees.",
+                        epilog="Prints JSON: joints_deg, x_mm, y_mm, z_mm, zyz_deg [φ, θ, ψ]. Example: armlab fk 0 "
+                        "0 0 0 0 (home) gives x 0, y 408.6, z 304.6 mm.")
     for name in JOINT_NAMES:
         low, high = JOINT_LIMITS_DEG[name]
         fk.add_argument(name, type=joint_angle(name), metavar=name.upper(),
@@ -138,12 +142,15 @@ def add_fk_parser(sub) -> None:
 
 def add_ik_parser(sub) -> None:
     """Add ``armlab ik`` to the command line's subparsers ``sub``."""
-    ik = sub.add_parser("ik", help="joint angles (degrees) for a tip position (mm)",
+    ik = sub.add_parser("ik", help="joint angles (degrees) for a tip position X Y Z (mm, world frame)",
                         description="Joint angles in degrees (waist, shoulder, elbow, wrist_angle, wrist_rotate) "
                         "that put the gripper tip at X Y Z, mm in the world frame (origin on the board at the "
                         "waist axis, +x right, +y forward, +z up). Without --pitch the grasp helper picks straight "
                         "down, or the least tilt that reaches, with the fingers across a block turned --yaw; with "
-                        "--pitch (and --roll) every solution is listed, nearest to home first.")
+                        "--pitch (and --roll) every solution is listed, nearest to home first.",
+                        epilog="Prints JSON: pitch_deg, roll_deg, solutions_deg (each WAIST SHOULDER ELBOW "
+                        "WRIST_ANGLE WRIST_ROTATE in degrees). Examples: armlab ik 300 325 10 (the grasp helper picks "
+                        "the pitch); armlab ik 0 300 100 --pitch 90 (straight down).")
     for axis, direction in (("x", "+x right"), ("y", "+y forward"), ("z", "+z up")):
         ik.add_argument(axis, type=tip_coordinate, metavar=axis.upper(),
                         help=f"tip {axis}, mm in the world frame ({direction})")

@@ -1,6 +1,6 @@
 """Bookkeeping between the GUI and work running elsewhere, without Qt: ``Watch`` turns finished arm commands
-and background jobs into status messages; ``DirectControl`` sends slider moves to the arm, only the newest one
-while the previous is still queued.
+and background jobs into status messages (once what they set going, such as the gripper's fingers, has come to
+rest); ``DirectControl`` sends slider moves to the arm, only the newest one while the previous is still queued.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ class _Watched:
     what: str
     task: object
     on_success: Callable[[object], str]
+    settled: Callable[[], bool]
 
 
 class Watch:
@@ -30,10 +31,11 @@ class Watch:
     def __init__(self):
         self._items: list[_Watched] = []
 
-    def add(self, what: str, task, on_success: Callable[[object], str]) -> None:
-        """Watch ``task``; when it succeeds ``on_success(result)`` gives the message, when it fails the
-        message is "``what`` failed: reason"."""
-        self._items.append(_Watched(what, task, on_success))
+    def add(self, what: str, task, on_success: Callable[[object], str],
+            settled: Callable[[], bool] = lambda: True) -> None:
+        """Watch ``task``; when it has succeeded and ``settled()`` is true (what it started has come to rest)
+        ``on_success(result)`` gives the message, when it fails the message is "``what`` failed: reason"."""
+        self._items.append(_Watched(what, task, on_success, settled))
 
     @property
     def pending(self) -> int:
@@ -58,13 +60,15 @@ def _outcome(item: _Watched) -> str | None:
             return None
         error = task.exception()
         if error is None:
-            return item.on_success(task.result())
+            return item.on_success(task.result()) if item.settled() else None
         if not isinstance(error, ArmLabError):
             log.error("%s failed", item.what, exc_info=error)
         return f"{item.what} failed: {error}"
     if not task.done:
         return None
-    return f"{item.what} failed: {task.error}" if task.error else item.on_success(task.result)
+    if task.error:
+        return f"{item.what} failed: {task.error}"
+    return item.on_success(task.result) if item.settled() else None
 
 
 class DirectControl:

@@ -1,8 +1,10 @@
 """``armlab install-launcher``: a freedesktop desktop entry for the station in the applications menu and on the
 desktop, with the icon from ``resources/``.
 
-The entry's Exec line runs the project's ``start`` script (which sets up the environment on first use) when
-the project has one, else this environment's ``armlab`` command, by the absolute path found at install time.
+The entry's Exec line runs the project's ``start`` script with ``--from-launcher`` when the project has one (it
+sets up the environment on first use, logs to the user's cache folder and shows desktop notices, since a
+launcher has no terminal: see ``tools/launcher-feedback.sh``), else this environment's ``armlab`` command, by the
+absolute path found at install time.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ def station_command() -> list[str]:
     """The command that starts the station on this machine (absolute paths)."""
     start = PROJECT / "start"
     if start.is_file() and os.access(start, os.X_OK):
-        return [str(start)]
+        return [str(start), "--from-launcher"]
     return [str(Path(sys.executable).with_name("armlab"))]
 
 

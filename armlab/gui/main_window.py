@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import datetime as dt
 import logging
+from pathlib import Path
 
-from PyQt6.QtCore import QObject, Qt, QTimer, pyqtSignal
+from PyQt6.QtCore import QBuffer, QObject, Qt, QTimer, pyqtSignal
 from PyQt6.QtGui import QKeySequence, QShortcut
 from PyQt6.QtWidgets import (
     QButtonGroup,
@@ -22,6 +23,7 @@ from PyQt6.QtWidgets import (
     QHBoxLayout,
     QLabel,
     QMainWindow,
+    QMessageBox,
     QPushButton,
     QRadioButton,
     QScrollArea,
@@ -32,22 +34,26 @@ from PyQt6.QtWidgets import (
 )
 
 from armlab.errors import ArmLabError
+from armlab.files import write_bytes_atomic, write_json_atomic
 from armlab.gui import readouts
 from armlab.gui.commands import DirectControl, Watch
 from armlab.gui.detection import DetectionLoop
-from armlab.gui.frame_worker import CameraThread, FrameResult, FrameWorker
+from armlab.gui.event_panel import EventPanel
+from armlab.gui.frame_worker import RECORDING_RATES, CameraThread, FrameResult, FrameWorker
 from armlab.gui.log_panel import LogPanel
 from armlab.gui.panels import ReadoutPanel, SliderPanel
 from armlab.gui.plots import History, PlotPanel
 from armlab.gui.video_view import VideoView
 from armlab.gui.views import VIEWS
 from armlab.hardware.frame_folder import save_frame
-from armlab.station.statemachine import State
+from armlab.hardware.recording import DEFAULT_MAX_FPS
+from armlab.planning.motion import SETTLED
+from armlab.station.statemachine import Outcome, State, display_name
 from armlab.tasks import click, teach
 from armlab.tasks.basic import calibrate_camera, go_to_sleep, initialize
 from armlab.tasks.events import EVENTS
 
-log = logging.getLogger("armlab.station.station")
+log = logging.getLogger("armlab.station")
 
 EVENT_BUTTONS = (
     ("Pick 'n sort", "pick_n_sort"),
@@ -65,6 +71,20 @@ PLOT_EVERY = 5
 """Readout ticks between plot redraws (4 Hz)."""
 ESTOP_STYLE = ("QPushButton { background: #c62828; color: white; font-size: 20px; font-weight: bold; "
                "min-height: 90px; border-radius: 8px; } QPushButton:pressed { background: #8e0000; }")
+CHECKED_STYLE = ("QPushButton:checked { background: #1565c0; color: white; font-weight: bold; "
+                 "border: 2px solid #0d2c6b; border-radius: 4px; padding: 4px 8px; }")
+"""How every armed toggle (a checked button) looks: white bold text on strong blue, unlike any idle button."""
+
+
+MAX_SIZE = (1750, 1048)
+"""The window's largest first size (px); it fits a 1280×800 screen, the Events group in view."""
+TITLE_BAR_PX = 32
+"""Room left on the screen for the window's title bar."""
+
+
+def default_size(available_width: int, available_height: int) -> tuple[int, int]:
+    """The window's first size (px) on a screen with that much room: all of it, at most ``MAX_SIZE``."""
+    return min(available_width, MAX_SIZE[0]), min(available_height - TITLE_BAR_PX, MAX_SIZE[1])
 
 
 def _stamp() -> str:
@@ -78,9 +98,10 @@ class _StatusBridge(QObject):
 
 
 class MainWindow(QMainWindow):
-    """The control station for one ``Station``; ``start_note`` (how it was started) goes to the status line."""
+    """The control station for one ``Station``; ``start_note`` (how it was started) goes to the status line,
+    ``seed`` (the simulated layout's, None when unknown) into the events' result documents."""
 
-    def __init__(self, station, start_note: str = ""):
+    def __init__(self, station, start_note: str = "", seed: int | None = None):
         super().__init__()
         station.clock.leave()  # the GUI thread drives the simulation from its timer: it must not hold time back
         self.station = station
@@ -98,8 +119,15 @@ class MainWindow(QMainWindow):
         self._announce_after: int | None = None
         self._ticks = 0
         self._closed = False
+        self.confirm = self._ask
+        """Asks a yes-or-no question (text) and returns the answer: a message box (tests answer it themselves)."""
+        self.event_files: tuple[Path, Path] | None = None
+        """The result document and the window picture of the last event run, once saved."""
+        self.seed = seed
         self.setWindowTitle("ArmLab Station — SIMULATION" if station.simulated else "ArmLab Station")
-        self.resize(1750, 1048)
+        available = self.screen().availableGeometry()
+        self.resize(*default_size(available.width(), available.height()))
+        self.setStyleSheet(CHECKED_STYLE)
 
         self.detection = DetectionLoop(station.camera, station.perception)
         self.worker = FrameWorker(station.camera, lambda: self.detection.latest, lambda: station.calibration)
@@ -112,6 +140,7 @@ class MainWindow(QMainWindow):
         self.machine.subscribe(lambda state, status: bridge.changed.emit(state, status))
         self.worker.frame_ready.connect(self._on_frame)
         self.worker.message.connect(self.say)
+        self.worker.recording_progress.connect(self._on_recording_progress)
         for key in (Qt.Key.Key_Space, Qt.Key.Key_Escape):
             shortcut = QShortcut(QKeySequence(key), self)
             shortcut.setContext(Qt.ShortcutContext.WindowShortcut)
@@ -146,9 +175,7 @@ class MainWindow(QMainWindow):
         left.addStretch(1)
         row.addLayout(left, 0)
         row.addLayout(self._build_centre(), 1)
-        right = QScrollArea()
-        right.setWidgetResizable(True)
-        right.setWidget(self._build_buttons())
+        right = self._build_buttons()
         right.setMinimumWidth(250)
         right.setMaximumWidth(290)
         row.addWidget(right, 0)
@@ -191,6 +218,10 @@ class MainWindow(QMainWindow):
         status.addWidget(self.state_label)
         status.addWidget(self.status_label, 1)
         centre.addLayout(status)
+        self.event_panel = EventPanel(self.station, self.seed)
+        self.event_panel.start_clicked.connect(self.start_event)
+        self.event_panel.finished.connect(self._event_finished)
+        centre.addWidget(self.event_panel)
         self.tabs = QTabWidget()
         self.plots = PlotPanel(self.history)
         plots_page = QWidget()
@@ -218,36 +249,45 @@ class MainWindow(QMainWindow):
         self.buttons[caption] = button
         return button
 
-    def _group(self, title: str, *widgets) -> QGroupBox:
+    def _group(self, title: str, *rows) -> QGroupBox:
+        """A group box holding ``rows``, each a widget across the box or a pair of widgets side by side."""
         box = QGroupBox(title)
-        layout = QVBoxLayout(box)
-        for widget in widgets:
-            layout.addWidget(widget)
+        layout = QGridLayout(box)
+        for i, row in enumerate(rows):
+            if isinstance(row, tuple):
+                for j, widget in enumerate(row):
+                    layout.addWidget(widget, i, j)
+            else:
+                layout.addWidget(row, i, 0, 1, 2)
         return box
 
     def _build_buttons(self) -> QWidget:
+        """The right column: the e-stop and the Events always in view, the other groups between them in a
+        scroll area (at 1280×800 and more they fit without scrolling)."""
+        column = QWidget()
+        column_layout = QVBoxLayout(column)
+        column_layout.setContentsMargins(0, 0, 0, 0)
         panel = QWidget()
         layout = QVBoxLayout(panel)
+        layout.setContentsMargins(0, 0, 0, 0)
         estop = self._button("EMERGENCY STOP", lambda: self.emergency_stop())
         estop.setStyleSheet(ESTOP_STYLE)
         estop.setToolTip("Torque off on every servo now (also Space or Esc)")
-        layout.addWidget(estop)
+        column_layout.addWidget(estop)
         layout.addWidget(self._group(
             "Arm",
-            self._button("Initialize", self.initialize_arm),
-            self._button("Sleep", self.sleep_arm),
-            self._button("Torque off", self.torque_off),
-            self._button("Torque on", self.torque_on),
-            self._button("Open gripper", lambda: self.gripper(True)),
-            self._button("Close gripper", lambda: self.gripper(False)),
+            (self._button("Initialize", self.initialize_arm), self._button("Sleep", self.sleep_arm)),
+            (self._button("Torque off", self.torque_off), self._button("Torque on", self.torque_on)),
+            (self._button("Open gripper", lambda: self.gripper(True)),
+             self._button("Close gripper", lambda: self.gripper(False))),
         ))
         layout.addWidget(self._group(
             "Camera",
-            self._button("Calibrate", self.calibrate),
-            self._button("Detect blocks", self.detect_blocks, checkable=True),
-            self._button("Colour tuner", self.open_color_tuner),
-            self._button("Save frame", self.save_frame),
+            (self._button("Calibrate", self.calibrate),
+             self._button("Detect blocks", self.detect_blocks, checkable=True)),
+            (self._button("Colour tuner", self.open_color_tuner), self._button("Save frame", self.save_frame)),
             self._button("Record camera session", self.record_session, checkable=True),
+            self._recording_controls(),
             self._button("Calibration report", self.calibration_report),
         ))
         self.repeat_count = QSpinBox()
@@ -260,18 +300,18 @@ class MainWindow(QMainWindow):
         repeat_row.addWidget(self.repeat_count)
         layout.addWidget(self._group(
             "Teach and repeat",
-            self._button("Record waypoint", self.record_waypoint),
-            self._button("Clear waypoints", self.clear_waypoints),
+            (self._button("Record waypoint", self.record_waypoint),
+             self._button("Clear waypoints", self.clear_waypoints)),
             repeat,
-            self._button("Save waypoints", lambda: self.save_waypoints()),
-            self._button("Load waypoints", lambda: self.load_waypoints()),
+            (self._button("Save waypoints", lambda: self.save_waypoints()),
+             self._button("Load waypoints", lambda: self.load_waypoints())),
         ))
         layout.addWidget(self._group(
             "Click on the video",
-            self._button("Click to grab", lambda on: self.set_click_mode("grab", on), checkable=True),
-            self._button("Click to place", lambda on: self.set_click_mode("place", on), checkable=True),
+            (self._button("Click to grab", lambda on: self.set_click_mode("grab", on), checkable=True),
+             self._button("Click to place", lambda on: self.set_click_mode("place", on), checkable=True)),
         ))
-        events = QGroupBox("Events")
+        events = self.events_group = QGroupBox("Events")
         grid = QGridLayout(events)
         self.level = QComboBox()
         self.level.addItems([f"Level {n}" for n in LEVELS])
@@ -279,9 +319,14 @@ class MainWindow(QMainWindow):
         grid.addWidget(self.level, 0, 0, 1, 2)
         for i, (caption, name) in enumerate(EVENT_BUTTONS):
             grid.addWidget(self._button(caption, lambda n=name: self.start_event(n)), 1 + i // 2, i % 2)
-        layout.addWidget(events)
         layout.addStretch(1)
-        return panel
+        scroll = QScrollArea()
+        scroll.setWidgetResizable(True)
+        scroll.setFrameShape(QScrollArea.Shape.NoFrame)
+        scroll.setWidget(panel)
+        column_layout.addWidget(scroll, 1)
+        column_layout.addWidget(events)
+        return column
 
     # --- status ----------------------------------------------------------------------------------------------
 
@@ -302,21 +347,45 @@ class MainWindow(QMainWindow):
             self.sliders.set_sliders_enabled(False)
         if state == State.ESTOP:
             self._end_click_mode()
+        panel = self.event_panel
+        if panel.running and state != panel.name and self.machine.outcome is not None:
+            panel.end(self.machine.outcome)
 
-    def _start(self, state: str, routine, status: str) -> bool:
-        started = self.machine.start(state, routine, status)
+    def _start(self, state: str, routine, status: str, title: str = "") -> bool:
+        """Start ``routine`` in ``state`` (shown as ``title``); one running already goes on unless the user
+        agrees to abandon it."""
+        title = title or display_name(state)
+        if self.machine.busy and not self._may_abandon(title):
+            started = False
+        else:
+            started = self.machine.start(state, routine, status, title)
         if not started and routine is not None:
             routine.close()
         return started
 
-    def _run_routine(self, state: str, make_routine, status: str, *args) -> None:
-        """Start ``make_routine(station, *args)`` in ``state``, or say why it cannot run."""
+    def _may_abandon(self, title: str) -> bool:
+        """Ask whether the running routine may be abandoned for ``title``; an event abandoned ends its run."""
+        running = self.machine.title
+        if not self.confirm(f'Abandon "{running}" and start "{title}"?'):
+            self.say(f"{running} goes on")
+            return False
+        if self.event_panel.running:
+            self.event_panel.end(Outcome(self.machine.state, f"abandoned for {title}", stopped=True))
+        return True
+
+    def _ask(self, question: str) -> bool:
+        no = QMessageBox.StandardButton.No
+        return QMessageBox.question(self, "Abandon the routine?", question, defaultButton=no) != no
+
+    def _run_routine(self, state: str, make_routine, status: str, *args, title: str = "") -> bool:
+        """Start ``make_routine(station, *args)`` in ``state`` (shown as ``title``), or say why it cannot run;
+        True when it started."""
         try:
             routine = make_routine(self.station, *args)
         except ArmLabError as error:
             self.say(str(error))
-            return
-        self._start(state, routine, status)
+            return False
+        return self._start(state, routine, status, title)
 
     # --- timers ----------------------------------------------------------------------------------------------
 
@@ -329,6 +398,8 @@ class MainWindow(QMainWindow):
     def _refresh_readouts(self) -> None:
         state = self.station.arm.state
         self.readouts.show_state(state, self.station.arm.gripper_status)
+        if state is not None and not self.sliders.enable.isChecked():
+            self.sliders.set_joints(state.positions)  # off, the sliders show the arm; on, they lead it
         if state is not None:
             self.history.add(state.timestamp, state.positions, readouts.tip_pose(state.positions)[:3])
         self._ticks += 1
@@ -355,7 +426,13 @@ class MainWindow(QMainWindow):
         found = result.overlays
         if self._announce_after is not None and (found.blocks_frame > self._announce_after or found.error):
             self._announce_after = None
-            self.say(found.error if found.blocks is None else readouts.blocks_summary(found.blocks))
+            self.say(found.error if found.blocks is None else self._blocks_summary(found.blocks, result))
+
+    def _blocks_summary(self, detections, result: FrameResult) -> str:
+        """What detection found, and whether the arm in ``result``'s frame hides part of the board."""
+        config = self.station.perception.config
+        hidden = readouts.arm_hidden_share(result.frame, result.calibration, config.board, config.arm_margin_mm)
+        return readouts.blocks_summary(detections, hidden)
 
     def _on_hover(self, u: float, v: float) -> None:
         self.mouse = (u, v)
@@ -392,7 +469,8 @@ class MainWindow(QMainWindow):
         x, y, z = reading.world
         routine = click.click_grab if mode == "grab" else click.click_place
         state = State.CLICK_GRAB if mode == "grab" else State.CLICK_PLACE
-        self._run_routine(state, routine, f"Click to {mode} at ({x:+.0f}, {y:+.0f}, {z:+.0f}) mm…", (x, y))
+        self._run_routine(state, routine, f"Click to {mode} at ({x:+.0f}, {y:+.0f}, {z:+.0f}) mm…", (x, y),
+                          title=f"Click to {mode}")
 
     def set_click_mode(self, mode: str, on: bool) -> None:
         other = "Click to place" if mode == "grab" else "Click to grab"
@@ -443,7 +521,10 @@ class MainWindow(QMainWindow):
         control = self.station.control
         command = control.gripper_open() if open_it else control.gripper_close()
         what = "Opening the gripper" if open_it else "Closing the gripper"
-        self.watch.add(what, command, lambda _: f"{what}…")
+        arm = self.station.arm
+        self.watch.add(what, command, lambda _: readouts.gripper_done_text(arm.gripper_status),
+                       settled=lambda: arm.gripper_status in SETTLED)
+        self.say(f"{what}…")
         self.teacher.gripper = "open" if open_it else "closed"
 
     def _direct_control(self, on: bool) -> None:
@@ -498,13 +579,48 @@ class MainWindow(QMainWindow):
         job = self.station.run_job(save_frame, frame, folder)
         self.watch.add("Saving the frame", job, lambda path: f"Frame saved to {path}")
 
+    def _recording_controls(self) -> QWidget:
+        """The frames per second a camera-session recording keeps, and below it the recording's progress."""
+        self.recording_rate = QComboBox()
+        for caption, max_fps in RECORDING_RATES:
+            self.recording_rate.addItem(caption, max_fps)
+        self.recording_rate.setCurrentIndex(self.recording_rate.findData(DEFAULT_MAX_FPS))
+        self.recording_rate.setFocusPolicy(Qt.FocusPolicy.NoFocus)
+        self.recording_rate.setToolTip("Frames a camera-session recording keeps per second; fewer make smaller files")
+        self.recording_label = QLabel()
+        self.recording_label.setWordWrap(True)
+        self.recording_label.hide()
+        self.recording_path = ""
+        controls = QWidget()
+        layout = QVBoxLayout(controls)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addWidget(self.recording_rate)
+        layout.addWidget(self.recording_label)
+        return controls
+
     def record_session(self, on: bool) -> None:
+        self.recording_rate.setEnabled(not on)
         if on:
             folder = self.station.data_dir / "recordings"
             folder.mkdir(parents=True, exist_ok=True)
-            self.worker.start_recording(folder / f"session-{_stamp()}.db3")
+            self.recording_path = str(folder / f"session-{_stamp()}.db3")
+            self.worker.start_recording(self.recording_path, self.recording_rate.currentData())
         else:
             self.worker.stop_recording()
+
+    def _on_recording_progress(self, path: str, text: str) -> None:
+        """Show the size and free space of the recording last started; "" means it ended (by the button or by
+        itself). News of an earlier recording is left out."""
+        if self._closed or path != self.recording_path:
+            return
+        self.recording_label.setText(text)
+        self.recording_label.setVisible(bool(text))
+        if not text:
+            button = self.buttons["Record camera session"]
+            button.blockSignals(True)
+            button.setChecked(False)
+            button.blockSignals(False)
+            self.recording_rate.setEnabled(True)
 
     def calibration_report(self) -> None:
         cal = self.station.calibration
@@ -542,10 +658,11 @@ class MainWindow(QMainWindow):
         self._teach(lambda teacher: teacher.clear() or "Waypoints cleared")
 
     def repeat_waypoints(self) -> None:
-        cycles = self.repeat_count.value()
+        cycles, moving_time, accel_time = (self.repeat_count.value(), self.sliders.moving_time_s,
+                                           self.sliders.accel_time_s)
         waypoints = list(self.teacher.waypoints)
-        self._run_routine(State.REPEAT, teach.repeat, f"Repeating {len(waypoints)} waypoints {cycles} time(s)…",
-                          waypoints, cycles)
+        self._run_routine(State.REPEAT, teach.repeat, f"Repeating {len(waypoints)} waypoints {cycles} time(s), "
+                          f"{moving_time:.1f} s each…", waypoints, cycles, moving_time, accel_time)
 
     def save_waypoints(self, path=None) -> None:
         path = path or self._ask_path(QFileDialog.getSaveFileName, "Save waypoints")
@@ -568,8 +685,40 @@ class MainWindow(QMainWindow):
             levels = ", ".join(str(n) for n in event.levels)
             self.say(f"{event.title} has level {levels} only; choose another level")
             return
-        self._run_routine(name, event.routine, f"{event.title} level {level} (time limit {event.time_limit_s:.0f} s)…",
-                          level)
+        status = f"{event.title} level {level} (time limit {event.time_limit_s:.0f} s)…"
+        if self._run_routine(name, event.routine, status, level, title=event.title):
+            self.event_panel.begin(name, level)
+
+    def picture(self) -> bytes:
+        """The window as it looks now, as PNG bytes."""
+        picture = QBuffer()
+        picture.open(QBuffer.OpenModeFlag.WriteOnly)
+        self.grab().save(picture, "PNG")
+        return bytes(picture.data())
+
+    def prepare_event(self, name: str, level: int) -> None:
+        """Choose ``level`` and show event ``name`` in the event panel, ready to start."""
+        self.level.setCurrentIndex(LEVELS.index(level))
+        self.event_panel.prepare(name, level)
+
+    def _event_finished(self, document: dict, summary: str) -> None:
+        """Save an ended event's result document and a picture of the window showing its result, once the
+        panel's new text is laid out, as ``<data>/events/<stamp>-<event>-L<level>.json`` and ``.png``."""
+        stem = self.station.data_dir / "events" / f"{_stamp()}-{document['event']}-L{document['level']}"
+        paths = (stem.with_suffix(".json"), stem.with_suffix(".png"))
+        QTimer.singleShot(0, lambda: self._save_event(document, summary, paths))
+
+    def _save_event(self, document: dict, summary: str, paths: tuple[Path, Path]) -> None:
+        if self._closed:
+            return
+        try:
+            write_json_atomic(paths[0], document)
+            write_bytes_atomic(paths[1], self.picture())
+        except (OSError, ArmLabError) as error:
+            self.say(f"{summary}; saving the result failed: {error}")
+            return
+        self.event_files = paths
+        self.say(f"{summary}; saved {paths[0]} and {paths[1]}")
 
     def export_plots(self) -> None:
         try:
@@ -588,6 +737,7 @@ class MainWindow(QMainWindow):
         self._closed = True
         self.tick_timer.stop()
         self.readout_timer.stop()
+        self.event_panel.stop()
         self.camera_thread.stop()
         self.detection.stop()
         self.log_panel.detach()

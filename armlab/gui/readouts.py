@@ -13,10 +13,14 @@ import numpy as np
 from armlab.gui.views import BIRDSEYE
 from armlab.kinematics import fk_pox, pose_from_T
 from armlab.vision.camera_model import sample_depth
+from armlab.vision.workspace import arm_depth, base_zone, board_mask
 
 DASH = "—"
 HOVER_RADIUS_PX = 2
 """Half-size of the patch whose median depth the hover readout uses (px)."""
+HIDDEN_NOTE_SHARE = 0.03
+"""Share of the board the arm may hide before the blocks summary says so: the sleep pose hides about 1%, home
+about 5.5% (beside the base, which is never counted)."""
 
 
 def _deg(angle: float) -> str:
@@ -53,6 +57,17 @@ def gripper_text(state, status: str = "") -> str:
         return DASH
     text = f"{state.gripper_opening_mm:.1f} mm"
     return f"{text} ({status})" if status and status != "idle" else text
+
+
+GRIPPER_DONE = {"open": "Gripper open", "closed": "Gripper closed", "holding": "Gripper closed: holding a block",
+                "blocked": "Gripper stopped opening: something is in the fingers' way",
+                "idle": "Gripper stopped"}
+"""What to say once the fingers have stopped, by the arm's gripper status."""
+
+
+def gripper_done_text(status: str) -> str:
+    """The status line for a gripper come to rest with ``status`` (one of ``GRIPPER_DONE``)."""
+    return GRIPPER_DONE[status]
 
 
 def health_lines(state) -> list[str]:
@@ -105,8 +120,20 @@ def hover_reading(view: str, pixel, frame, calibration) -> HoverReading | None:
     return HoverReading(u, v, depth, world)
 
 
-def blocks_summary(detections) -> str:
-    """One line naming each block found (colour, size, x, y, z mm, stack level) and counting distractors."""
+def arm_hidden_share(frame, calibration, board, margin_mm: float) -> float:
+    """Share (0–1) of the board's surface in the colour image that the arm hides at ``frame``'s joint angles: its
+    silhouette as block detection cuts it out (solids grown by ``margin_mm``), less the base and turret, which
+    stand at the board's edge whatever the pose; 0 without joint angles or a calibration."""
+    if frame.joints is None or calibration is None:
+        return 0.0
+    surface = board_mask(calibration, board, height_mm=0.0) > 0
+    arm = np.isfinite(arm_depth(calibration, frame.joints, frame.gripper_mm, margin_mm)) & (base_zone(calibration) == 0)
+    return float(np.count_nonzero(arm & surface)) / max(1, int(np.count_nonzero(surface)))
+
+
+def blocks_summary(detections, hidden_share: float = 0.0) -> str:
+    """One line naming each block found (colour, size, x, y, z mm, stack level) and counting distractors; when
+    the arm hides more than ``HIDDEN_NOTE_SHARE`` of the board (``hidden_share``, 0–1), it says so."""
     blocks = detections.blocks
     if not blocks:
         text = "No blocks found"
@@ -117,4 +144,7 @@ def blocks_summary(detections) -> str:
         text = f"{len(blocks)} block{'s' if len(blocks) != 1 else ''} found: " + "; ".join(items) + " mm"
     if detections.distractors:
         text += f"; {len(detections.distractors)} other object(s) ignored"
+    if hidden_share > HIDDEN_NOTE_SHARE:
+        text += (f". The arm hides part of the board ({100 * hidden_share:.0f}%): press Sleep or move it aside to "
+                 "see everything")
     return text

@@ -1,94 +1,25 @@
-"""Starting the station window: choose hardware or the simulated workcell, build the station, run Qt.
-
-Auto mode uses the hardware when a U2D2 (USB 0403:6014) and a RealSense (or ``--camera``) are found, and
-otherwise the simulated workcell, saying which and why in the status line and the log.
+"""Starting the station window: the start-up choice (``station.start_plan``: hardware or the simulated
+workcell), the station built for it, and Qt; the choice and why go into the status line and the log. An event
+asked for is shown ready in the window; with a screenshot asked for, the window is driven to the point to
+picture (``gui.screenshot``), saved and closed. Ctrl+C in the terminal closes the window as its close button does.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import signal
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 
 from armlab.errors import ArmLabError
+from armlab.station.start_plan import build_station, parse_scene, plan_start
 
 log = logging.getLogger("armlab.station")
 
 APP_NAME = "ArmLab Station"
-
-
-@dataclass(frozen=True)
-class Plan:
-    """How to start: ``simulated`` or the arm's ``port`` and the ``camera`` source, and why (``note``)."""
-
-    simulated: bool
-    port: str | None
-    camera: str | None
-    note: str
-
-
-def parse_scene(text: str) -> tuple[str, int]:
-    """"NAME[:LEVEL]" → (name, level); the level defaults to 1."""
-    name, _, level = text.partition(":")
-    try:
-        return name, int(level) if level else 1
-    except ValueError:
-        raise ArmLabError(f"--scene {text!r}: the level after ':' must be a number, e.g. pick_n_sort:2") from None
-
-
-def find_realsense() -> str:
-    """Serial of the first RealSense found, '' when none (or pyrealsense2 cannot load)."""
-    from armlab.hardware.realsense import list_devices
-
-    try:
-        devices = list_devices()
-    except ArmLabError as error:
-        log.info("no RealSense: %s", error)
-        return ""
-    return devices[0].serial if devices else ""
-
-
-def plan_start(sim: bool, port: str | None, camera: str | None, find_port=None, find_camera=None) -> Plan:
-    """The start plan for the command-line choices; ``find_port``/``find_camera`` look for the hardware."""
-    if sim:
-        return Plan(True, None, None, "Simulation (--sim): the built-in workcell")
-    if port:
-        return Plan(False, port, camera, f"Hardware: arm on {port}, camera {camera or 'first RealSense'}")
-    if find_port is None:
-        from armlab.hardware.doctor import find_u2d2
-
-        find_port = find_u2d2
-    adapters = find_port()
-    serial = camera or (find_camera or find_realsense)()
-    if adapters and serial:
-        return Plan(False, adapters[0], camera, f"Hardware found: arm on {adapters[0]}, camera {serial}")
-    missing = [what for what, found in (("no U2D2 adapter", adapters), ("no RealSense camera", serial)) if not found]
-    return Plan(True, None, None, f"Simulation: {' and '.join(missing)} found, so the built-in workcell runs "
-                                  "(run `armlab doctor` to check the hardware)")
-
-
-def build_station(plan: Plan, data_dir: Path, scene: str, seed: int, board: str | None = None,
-                  ideal_camera: bool = False, pace: float = 1.0):
-    """The Station the plan asks for, on the board ``board`` names (or the one the data folder remembers); a
-    simulated one's camera renders cleanly with ``ideal_camera`` and its clock runs ``pace`` simulated seconds per
-    real second."""
-    from armlab.station.station import build_hardware_station, build_simulated_station, choose_board
-
-    layout, note = choose_board(data_dir, board)
-    log.info("%s", note)
-    if not plan.simulated:
-        return build_hardware_station(data_dir, plan.port, plan.camera, board=layout)
-    from armlab.hardware.sim.scenes import make_scene
-
-    name, level = parse_scene(scene)
-    try:
-        objects = make_scene(name, level, seed)
-    except ValueError as error:
-        raise ArmLabError(f"--scene: {error}") from None
-    return build_simulated_station(data_dir, scene=objects, seed=seed, pace=pace, board=layout,
-                                   ideal_camera=ideal_camera)
+SIGNAL_POLL_MS = 200
+"""How often (ms) the Qt event loop hands control to Python, so that Ctrl+C is seen."""
 
 
 def default_data_dir() -> Path:
@@ -115,12 +46,16 @@ def display_problem(environ, platform: str) -> str:
 
 
 def run(args) -> int:
-    """Open the station window for parsed command-line ``args``; returns the exit status."""
+    """Open the station window for parsed command-line ``args`` (the station's options, ``pace``, and ``event``
+    "NAME:LEVEL" or None, ``screenshot`` a path or None with its ``size`` and ``view``); returns the exit status.
+    A screenshot run that cannot get to its picture raises ArmLabError."""
+    from PyQt6.QtCore import QTimer
     from PyQt6.QtGui import QIcon
     from PyQt6.QtWidgets import QApplication, QMessageBox
 
     from armlab.gui.launcher import ICON
     from armlab.gui.main_window import MainWindow
+    from armlab.gui.screenshot import Screenshot
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     problem = display_problem(os.environ, sys.platform)
@@ -135,16 +70,39 @@ def run(args) -> int:
     plan = plan_start(args.sim, args.port, args.camera)
     log.info("%s; data in %s", plan.note, data_dir)
     try:
-        station = build_station(plan, data_dir, args.scene, args.seed, getattr(args, "board", None),
-                                getattr(args, "ideal_camera", False), getattr(args, "pace", 1.0))
+        station = build_station(plan, data_dir, args.scene, args.seed, args.board, args.ideal_camera, args.pace)
     except ArmLabError as error:
         log.error("the station could not start: %s", error)
+        if args.screenshot:
+            raise
         QMessageBox.critical(None, APP_NAME, f"The station could not start:\n\n{error}")
         return 1
-    window = MainWindow(station, plan.note)
+    window = MainWindow(station, plan.note, args.seed if plan.simulated else None)
+    event = parse_scene(args.event) if args.event else None
+    if event:
+        window.prepare_event(*event)
+    shot = Screenshot(window, args.screenshot, args.size, args.view, event) if args.screenshot else None
     window.show()
+    previous_handler = signal.signal(signal.SIGINT, lambda *_: _close_on_interrupt(app, window))
+    wake = QTimer()
+    wake.timeout.connect(lambda: None)
+    wake.start(SIGNAL_POLL_MS)
     try:
-        return app.exec()
+        if shot:
+            shot.start()
+        status = app.exec()
     finally:
+        wake.stop()
+        signal.signal(signal.SIGINT, previous_handler)
         window.shutdown()
         station.close()
+    if shot and shot.error:
+        raise ArmLabError(shot.error)
+    return status
+
+
+def _close_on_interrupt(app, window) -> None:
+    """Ctrl+C: close the window as its close button does, and leave the event loop."""
+    log.info("Ctrl+C: closing the station window")
+    window.close()
+    app.quit()

@@ -150,8 +150,9 @@ def _servo_checks(port: str, clock: Clock | None) -> list[Check]:
     bus = DynamixelBus(port, names=SERVO_NAMES, clock=clock)
     try:
         bus.open()
-    except ServoError as exc:
-        return [Check("servo bus", "problem", str(exc), "close other programs using the port; " + UDEV_HINT)]
+    except ServoError as exc:  # its cause alone: the bus's own advice would send the reader back to this doctor
+        found = f"cannot open {port}: {exc.__cause__}" if exc.__cause__ else str(exc)
+        return [Check("servo bus", "problem", found, "close other programs using the port; " + UDEV_HINT)]
     try:
         return [_servo_check(bus, sid) for sid in ALL_IDS]
     finally:

@@ -92,8 +92,13 @@ def _read_once(folder: Path) -> Frame | None:
     """The frame in ``folder``, or None when a save swapped another folder in while it was being read."""
     try:
         fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
-    except OSError:
+    except NotADirectoryError:
+        raise BadFileError(f"{folder} is a file, not a frame folder: give the frame folder that holds it "
+                           f"({folder.parent})") from None
+    except FileNotFoundError:
         raise BadFileError(f"{folder} is not a frame folder (no such directory)") from None
+    except OSError as error:
+        raise BadFileError(f"{folder}: cannot open the frame folder ({error.strerror})") from None
     try:
         try:
             frame = _read_frame(folder, fd)

@@ -30,7 +30,8 @@ from armlab.hardware.checks import Check, status_of
 log = logging.getLogger(__name__)
 
 LIBUSB_MESSAGE = "pyrealsense2 cannot load libusb; install libusb-1.0-0 (sudo apt-get install libusb-1.0-0)"
-NO_CAMERA_MESSAGE = "No RealSense camera found — plug it into a USB 3 port; run `armlab doctor`"
+NO_CAMERA_FOUND = "No RealSense camera found — plug it into a USB 3 port"
+NO_CAMERA_MESSAGE = f"{NO_CAMERA_FOUND}; run `armlab doctor`"
 L515_NOTE = "an L515 is only supported by pyrealsense2 ≤ 2.54 (pip install 'pyrealsense2<2.55')"
 RECORDING_PRODUCT_LINE = "ArmLab recording"
 PRIMER_FRAME_NUMBER = 2**31 - 1
@@ -164,7 +165,7 @@ def run_camera_checks() -> list[Check]:
     devices = list_devices()
     if not devices:
         fix = f"plug the camera into a USB 3 port with its own cable; {L515_NOTE}"
-        return [*checks, Check("RealSense camera", "problem", NO_CAMERA_MESSAGE, fix)]
+        return [*checks, Check("RealSense camera", "problem", NO_CAMERA_FOUND, fix)]
     for d in devices:
         found = f"{d.name} (serial {d.serial}, firmware {d.firmware})"
         checks.append(Check("RealSense camera", "ok", f"found {found}"))

@@ -9,17 +9,31 @@ playback may lose while it is still starting in real time is not one of yours. T
 
 The file is written under a temporary name and moved into place when the recorder closes; if writing fails,
 no recording is left. Joint angles are not recorded.
+
+Size: pyrealsense2's recorder compresses every frame with LZ4 (its ``compression`` argument, on by default and
+left on here), and that is all the .db3 offers: RealSensePlayback and the RealSense viewer read the colour as raw
+bgr8 (a compressed colour format such as mjpeg plays back undecoded). Measured on the simulated camera's
+1280×720 frames: 1.66 MB per recorded frame (5.08 MB uncompressed), nearly all of it the colour's sensor noise.
+So a recording is kept small by keeping fewer frames: ``max_fps`` keeps the first frame of every 1/max_fps s of
+camera time. At ``DEFAULT_MAX_FPS`` (2) a session grows by about 3.3 MB/s, 12 GB an hour, so a team's term of
+sessions (14 labs with 15 min of recording each, 42 GB) fits on a lab PC; every frame at 30 fps would grow by
+50 MB/s, 180 GB an hour. Writing stops (``LowDiskSpaceError``) once the disk has less than ``min_free_bytes``
+free, keeping what was written.
 """
 
 from __future__ import annotations
 
+import math
 import os
+import shutil
 import time
 from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from armlab.errors import ArmLabError
 from armlab.hardware.camera import Camera, Frame
 from armlab.hardware.realsense import (
     PRIMER_FRAME_NUMBER,
@@ -30,26 +44,63 @@ from armlab.hardware.realsense import (
 )
 
 PRIMER_GAP_S = 0.1
+DEFAULT_MAX_FPS = 2.0
+"""Frames a camera-session recording keeps per second of camera time unless told otherwise (see above)."""
+MIN_FREE_BYTES = 2 * 10**9
+"""Free space a recording leaves on its disk: writing stops below it."""
+
+
+class LowDiskSpaceError(ArmLabError):
+    """The recording's disk has less free space than its margin; the frame just written was kept, and closing
+    the recorder keeps the file."""
+
+
+@dataclass(frozen=True)
+class RecordingProgress:
+    """A recording so far: frames written, the file's size and the free space on its disk (bytes)."""
+
+    frames: int
+    size_bytes: int
+    free_bytes: int
+
+
+def size_text(n_bytes: int) -> str:
+    """``n_bytes`` for people: "820 kB", "96.3 MB", "41.2 GB" (powers of 1000)."""
+    for unit, scale in (("GB", 10**9), ("MB", 10**6)):
+        if n_bytes >= scale:
+            return f"{n_bytes / scale:.1f} {unit}"
+    return f"{n_bytes / 1000:.0f} kB"
 
 
 class FrameRecorder:
     """Records frames to ``path`` (.db3); use as a context manager or call ``close()``.
 
-    The first frame fixes the size and intrinsics; later frames must have the same size.
+    The first frame fixes the size and intrinsics; later frames must have the same size. ``max_fps`` (frames
+    per second of frame time; None: every frame) thins them out, ``min_free_bytes`` is the free space writing
+    leaves on the disk, ``fps`` the rate the streams declare (at most ``max_fps``).
     """
 
-    def __init__(self, path: str | Path, name: str = "ArmLab camera", serial: str = "0", fps: int = 30):
+    def __init__(self, path: str | Path, name: str = "ArmLab camera", serial: str = "0", fps: int = 30,
+                 max_fps: float | None = None, min_free_bytes: int = MIN_FREE_BYTES):
         self.path = check_db3_path(path)
         self.name = name
         self.serial = serial
-        self.fps = fps
+        self.fps = fps if max_fps is None else max(1, min(fps, round(max_fps)))
+        self.max_fps = max_fps
+        self.min_free_bytes = min_free_bytes
         self.frames_written = 0
         self._partial = self.path.with_name(f".{self.path.stem}.{os.getpid()}.partial.db3")
         self._device = None
+        self._last_slot: int | None = None
 
-    def write(self, frame: Frame) -> None:
-        """Append one frame (colour H×W×3 uint8 BGR, depth H×W uint16 aligned to it, frame number < 2**31 − 1)."""
+    def write(self, frame: Frame) -> bool:
+        """Append one frame (colour H×W×3 uint8 BGR, depth H×W uint16 aligned to it, frame number < 2**31 − 1),
+        unless ``max_fps`` leaves it out: True if it was written.
+
+        Then raises ``LowDiskSpaceError`` if the disk has less than ``min_free_bytes`` free.
+        """
         _check_frame(frame)
+        slot = None if self.max_fps is None else math.floor(frame.timestamp * self.max_fps)
         if self._device is None:
             self._open(frame)
         elif (frame.width, frame.height) != self._size:
@@ -57,8 +108,23 @@ class FrameRecorder:
                 f"frame {frame.width}×{frame.height} does not match the recording's "
                 f"{self._size[0]}×{self._size[1]} ({self.path})"
             )
+        elif slot is not None and slot == self._last_slot:
+            return False
         self._push(frame.depth, frame.color, frame.frame_number, frame.timestamp * 1000.0, frame.depth_scale)
         self.frames_written += 1
+        self._last_slot = slot
+        free = self._free_bytes()
+        if free < self.min_free_bytes:
+            raise LowDiskSpaceError(
+                f"only {size_text(free)} free on the disk of {self.path.parent}, less than the "
+                f"{size_text(self.min_free_bytes)} a recording leaves; free some space to record again"
+            )
+        return True
+
+    def progress(self) -> RecordingProgress:
+        """The frames written, the size of the file so far and the free space on its disk."""
+        size = self._partial.stat().st_size if self._partial.exists() else 0
+        return RecordingProgress(self.frames_written, size, self._free_bytes())
 
     def close(self) -> Path | None:
         """Finish the file and move it into place; returns its path (None if no frame was written)."""
@@ -82,6 +148,9 @@ class FrameRecorder:
             self.close()
         else:
             self.discard()
+
+    def _free_bytes(self) -> int:
+        return shutil.disk_usage(self.path.parent).free
 
     def _open(self, frame: Frame) -> None:
         rs = import_pyrealsense2()

@@ -55,9 +55,10 @@ def current_joints(parts) -> np.ndarray:
 
 
 def move_to(parts, q, max_speed: float = math.inf, *, speed_fraction: float = LIMIT_MARGIN,
-            min_time: float = MIN_MOVE_S) -> Routine:
+            min_time: float = MIN_MOVE_S, accel_time: float | None = None) -> Routine:
     """Move to ``q`` (rad) in the ``move_time`` from the measured joints (``max_speed`` rad/s, ``speed_fraction``,
-    ``min_time`` s as there); wait until a measured state has every joint within ARRIVAL_TOLERANCE of ``q``, up to
+    ``min_time`` s as there), accelerating for ``accel_time`` s (default a quarter of the moving time; at most
+    half of it); wait until a measured state has every joint within ARRIVAL_TOLERANCE of ``q``, up to
     ARRIVAL_TIMEOUT s after the moving time, else raise RoutineError. Raises UnreachableError, before moving,
     when the arm would run into itself there or on the way."""
     q = np.asarray(q, float)
@@ -67,7 +68,8 @@ def move_to(parts, q, max_speed: float = math.inf, *, speed_fraction: float = LI
         goal = ", ".join(f"{a:.0f}" for a in np.degrees(q))
         raise UnreachableError(f"refused the move to joints ({goal})°: {problem}; nothing moved")
     duration = move_time(start, q, max_speed, speed_fraction=speed_fraction, min_time=min_time)
-    yield CommandDone(parts.control.move(q, duration, duration / 4))
+    accel = duration / 4 if accel_time is None else min(accel_time, duration / 2)
+    yield CommandDone(parts.control.move(q, duration, accel))
     yield Sleep(duration * 0.9)
     yield Until(lambda: _arrived(parts, q), duration * 0.1 + ARRIVAL_TIMEOUT, "the move to the target")
 

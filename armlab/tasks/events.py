@@ -315,22 +315,20 @@ def to_the_sky(station, level: int, hand: bool = True) -> Routine:
 
 EVENTS = {
     "pick_n_sort": Event("Pick 'n sort!", (1, 2, 3), 180.0, pick_n_sort,
-                         "blocks into y < 0, small to the left, large to the right: +30 a block, +10×level when "
-                         "all are in within the time"),
+                         "into y < 0, small left, large right: +30 a block, +10×level if all in time"),
     "sort_n_stack": Event("Sort 'n stack!", (1, 2, 3), 180.0, sort_n_stack,
-                          "as Pick 'n sort; from level 2 one rainbow stack a size, red at the bottom; level 3: +90 "
-                          "with the distractors untouched"),
+                          "as Pick 'n sort, from level 2 in one rainbow stack a size; level 3: +90 if distractors "
+                          "untouched"),
     "pick_n_stack": Event("Pick 'n stack!", (1, 2, 3), 120.0, pick_n_stack,
-                          "stacks three high on the AprilTags: +40 a block, +20×level when all are stacked within "
-                          "the time"),
+                          "stacks three high on the AprilTags: +40 a block, +20×level if all in time"),
     "line_em_up": Event("Line 'em up!", (1, 2, 3), 600.0, line_em_up,
-                        "rainbow lines, centres within 3 cm of straight, under 30 cm, one a size from level 2: +30 a "
-                        "block in place, +20 a neat line; level 3: +100 with the distractors untouched"),
+                        "rainbow lines (one a size from level 2) within 3 cm of straight, under 30 cm: +30 a block, "
+                        "+20 a neat line"),
     "stack_em_high": Event("Stack 'em high!", (1, 2, 3), 600.0, stack_em_high,
-                           "rainbow stacks, red at the bottom, one a size from level 2; level 3: small, and arches on "
-                           "semicircles as a rectangle: 10, 20, 30… a block, +40 a full stack"),
+                           "rainbow stacks from red (one a size from level 2; level 3: small, and arches on "
+                           "semicircles): 10, 20, 30… a block"),
     "to_the_sky": Event("To the sky!", (1,), 600.0, to_the_sky,
-                        "one tower of large blocks, as high as the arm can reach: 10, 20, 30… a block"),
+                        "one tower of large blocks, as high as the arm reaches: 10, 20, 30… a block"),
 }
 
 

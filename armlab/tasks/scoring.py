@@ -23,6 +23,8 @@ LINE_TOLERANCE_MM = 30.0
 LINE_LENGTH_MM = 300.0
 TAG_RADIUS_MM = 30.0
 RECTANGLE_MM = 10.0
+SKY_CLASS_RECORD = 20
+"""The tallest To the sky tower of large blocks the class has built."""
 """How far off the piece below (mm) a piece of an arch and semicircle stack may stand."""
 
 
@@ -252,6 +254,26 @@ def stack_em_high(objects: Sequence[Piece], level: int) -> Score:
 
 
 def to_the_sky(objects: Sequence[Piece], limit_blocks: int) -> Score:
-    """First block 10, each additional n·10, for the tallest column; the maximum is the arm's kinematic limit."""
+    """First block 10, each additional n·10, for the tallest column; the maximum is the arm's top-placement limit.
+    The details also give the tower under the later terms' tables and against the class record."""
     best = max((len(c) for c in columns(objects)), default=0)
-    return Score(stack_points(best), stack_points(limit_blocks), (f"tower of {best} (limit {limit_blocks})",))
+    return Score(stack_points(best), stack_points(limit_blocks), (
+        f"tower of {best} (top-placement limit {limit_blocks}, class record {SKY_CLASS_RECORD})",
+        f"F24 table 50·e^(0.15N): {sky_exponential_points(best)}",
+        f"W25 table 30 each for the first 8, then 50: {sky_linear_points(best)}",
+    ))
+
+
+def sky_exponential_points(n: int) -> int:
+    """To the sky under the F24 table: 50·e^(0.15·N) rounded to 10 (0 for no tower)."""
+    return 10 * round(5.0 * math.exp(0.15 * n)) if n else 0
+
+
+def sky_linear_points(n: int) -> int:
+    """To the sky under the W25 table: 30 for each of the first 8 blocks, 50 for each further one."""
+    return 30 * min(n, 8) + 50 * max(n - 8, 0)
+
+
+def tower_from_points(points: int) -> int:
+    """The tower (blocks) that scores ``points`` by ``stack_points``."""
+    return round((math.sqrt(1.0 + 8.0 * points / 10.0) - 1.0) / 2.0)

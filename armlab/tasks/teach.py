@@ -108,9 +108,10 @@ def start_teaching(station) -> Routine:
     return "Torque off: guide the arm and record waypoints"
 
 
-def repeat(station, waypoints, cycles: int, moving_time_s: float) -> Routine:
+def repeat(station, waypoints, cycles: int, moving_time_s: float, accel_time_s: float | None = None) -> Routine:
     """Replay ``waypoints`` ``cycles`` times, each move to the next waypoint taking ``moving_time_s`` s (longer
-    where that would drive a joint past its share of its speed limit); the next step waits until the whole
+    where that would drive a joint past its share of its speed limit) and accelerating for ``accel_time_s`` s
+    (default a quarter of the moving time); the next step waits until the whole
     moving time has passed, as the lab's replay does, so the gripper acts once the arm has run its move. The
     gripper is switched only where the recorded state changes."""
     waypoints = list(waypoints)
@@ -123,7 +124,7 @@ def repeat(station, waypoints, cycles: int, moving_time_s: float) -> Routine:
         for i, waypoint in enumerate(waypoints):
             yield Say(f"Repeat: cycle {cycle + 1}/{cycles}, waypoint {i + 1}/{len(waypoints)}")
             started = station.clock.now()
-            yield from move_to(station, waypoint.joints, min_time=moving_time_s)
+            yield from move_to(station, waypoint.joints, min_time=moving_time_s, accel_time=accel_time_s)
             yield Sleep(max(0.0, started + moving_time_s - station.clock.now()))
             if waypoint.gripper != gripper:
                 yield from set_gripper(station, waypoint.gripper)

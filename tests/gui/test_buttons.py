@@ -159,6 +159,7 @@ def test_event_buttons_start_their_event_at_the_chosen_level(qtbot, window):
     from armlab.gui.main_window import EVENT_BUTTONS
 
     calibrate(qtbot, window)
+    window.confirm = lambda question: True  # each event abandons the one before it
     for caption, name in EVENT_BUTTONS:
         press(qtbot, window, caption)
         assert window.machine.state == name, (caption, window.status_label.text())

@@ -1,5 +1,6 @@
 """The window's parts that need no screen: readout text, pixel mapping, views, command bookkeeping."""
 
+import dataclasses
 from concurrent.futures import Future
 
 import numpy as np
@@ -99,6 +100,36 @@ def test_watch_reports_finished_commands_and_jobs():
     job.set_exception(BadFileError("disk full"))
     assert watch.poll() == ["torque is off", "Torque on failed: servo 4 did not answer", "Saving failed: disk full"]
     assert watch.pending == 0
+
+
+def test_watch_waits_for_what_a_command_set_going_to_settle():
+    watch = Watch()
+    command, stopped = Command("close gripper", lambda: None), []
+    watch.add("Closing the gripper", command, lambda _: "Gripper closed", settled=lambda: bool(stopped))
+    command._finish()
+    assert watch.poll() == [] and watch.pending == 1, "done, but the fingers still move"
+    stopped.append(True)
+    assert watch.poll() == ["Gripper closed"] and watch.pending == 0
+    failed = Command("open gripper", lambda: None)
+    watch.add("Opening the gripper", failed, lambda _: "never", settled=lambda: False)
+    failed._finish(error="e-stop")
+    assert watch.poll() == ["Opening the gripper failed: e-stop"]
+    assert readouts.gripper_done_text("holding") == "Gripper closed: holding a block"
+
+
+def test_the_summary_says_when_the_arm_hides_part_of_the_board(scene):
+    from armlab.board import DEFAULT_BOARD
+    from armlab.kinematics.geometry import HOME
+    from armlab.vision.blocks import Detections
+
+    frame, _, cal = scene
+    asleep = readouts.arm_hidden_share(frame, cal, DEFAULT_BOARD, 5.0)
+    at_home, _ = simulated_frame(joints=HOME, noise=False)
+    home = readouts.arm_hidden_share(at_home, cal, DEFAULT_BOARD, 5.0)
+    assert asleep < readouts.HIDDEN_NOTE_SHARE < home < 0.2
+    assert readouts.arm_hidden_share(dataclasses.replace(frame, joints=None), cal, DEFAULT_BOARD, 5.0) == 0.0
+    assert "hides" not in readouts.blocks_summary(Detections(), asleep)
+    assert readouts.blocks_summary(Detections(), home).startswith("No blocks found. The arm hides part of the board")
 
 
 class _FakeControl:

@@ -2,6 +2,7 @@
 
 import configparser
 import os
+import shlex
 import subprocess
 import sys
 import time
@@ -11,7 +12,7 @@ import pytest
 from armlab.cli.main import build_parser, main
 from armlab.errors import ArmLabError
 from armlab.gui.launcher import ENTRY_NAME, exec_quote, install_launcher
-from armlab.gui.startup import parse_scene, plan_start
+from armlab.station.start_plan import parse_scene, plan_start
 
 
 def test_auto_mode_uses_hardware_only_when_arm_and_camera_are_found():
@@ -59,7 +60,8 @@ def test_install_launcher_writes_a_desktop_entry_to_both_folders(tmp_path, capsy
         entry.read(folder / ENTRY_NAME)
         section = entry["Desktop Entry"]
         assert section["Type"] == "Application" and section["Name"] == "ArmLab Station"
-        command = section["Exec"].strip('"')
+        command, *arguments = shlex.split(section["Exec"])
+        assert arguments == ["--from-launcher"]
         assert os.path.isabs(command) and os.access(command, os.X_OK)
         assert os.path.isfile(section["Icon"]) and section["Icon"].endswith(".svg")
         assert os.access(folder / ENTRY_NAME, os.X_OK)

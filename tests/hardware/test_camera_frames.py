@@ -159,3 +159,11 @@ def test_bad_files_raise_bad_file_error_naming_the_file_and_are_left_untouched(t
 def test_missing_folder(tmp_path):
     with pytest.raises(BadFileError, match="no such directory"):
         load_frame(tmp_path / "nowhere")
+
+
+def test_a_file_given_for_the_folder_names_the_folder_that_holds_it(tmp_path):
+    save_frame(make_frame(), tmp_path / "frame")
+    with pytest.raises(BadFileError, match="color.png is a file, not a frame folder: give the frame folder that "
+                       "holds it") as error:
+        load_frame(tmp_path / "frame" / "color.png")
+    assert str(tmp_path / "frame") in str(error.value)

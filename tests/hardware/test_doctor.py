@@ -29,3 +29,12 @@ def test_missing_port_and_missing_adapter_are_problems(tmp_path):
     if not find_u2d2():  # no U2D2 on this machine
         [check] = run_arm_checks(None)
         assert check.status == "problem" and "0403:6014" in check.detail and check.fix
+
+
+def test_a_port_that_does_not_open_is_explained_without_sending_you_back_to_the_doctor(tmp_path):
+    not_a_port = tmp_path / "ttyDXL"
+    not_a_port.write_text("")
+    checks = run_arm_checks(str(not_a_port))
+    bus = checks[-1]
+    assert bus.name == "servo bus" and bus.status == "problem" and f"cannot open {not_a_port}" in bus.detail
+    assert bus.fix and "armlab doctor" not in render(checks)

@@ -178,6 +178,7 @@ def test_no_camera_gives_the_clear_error():
     checks = run_camera_checks()
     assert checks[0].ok and checks[0].name == "pyrealsense2"
     assert not checks[-1].ok and "USB 3" in checks[-1].fix
+    assert "armlab doctor" not in checks[-1].detail
 
 
 def test_device_info_usb_flag():

@@ -160,3 +160,19 @@ def test_start_up_on_a_board_whose_tags_the_camera_cannot_see_ends_in_a_calibrat
         assert station.calibration is None and not station.calibration_path.exists()
     finally:
         station.close()
+
+
+def test_a_routine_shown_by_its_title_fails_and_is_abandoned_under_that_title(station, caplog):
+    caplog.set_level("INFO", "armlab.station.statemachine")
+    machine = station.machine
+    drive(station, State.INITIALIZE, initialize(station))
+    status = machine.run("line_em_up", move_to(station, [0, 3.0, 0, 0, 0], 1.0), timeout=10.0, title="Line 'em up!")
+    assert status.startswith("Line 'em up! failed: ") and "shoulder" in status
+    caplog.clear()
+    assert machine.start("line_em_up", move_to(station, HOME, 0.1), "lining up", title="Line 'em up!")
+    assert machine.title == "Line 'em up!" and not caplog.records
+    assert machine.start("pick_n_stack", move_to(station, HOME, 0.1), "stacking", title="Pick 'n stack!")
+    assert [r.getMessage() for r in caplog.records] == ["Line 'em up! abandoned: Pick 'n stack! started"]
+    assert machine.outcome is None and machine.title == "Pick 'n stack!"
+    machine.stop()
+    assert machine.title == "Idle"

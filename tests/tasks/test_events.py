@@ -28,4 +28,4 @@ def test_the_event_command_prints_the_score(capsys):
     assert main(["event", "pick_n_sort", "--level", "1", "--seed", "1", "--headless"]) == 0
     document = json.loads(capsys.readouterr().out)
     assert document["score"] == document["max_score"] == 100
-    assert 0 < document["time_s"] < 180 and document["failure"] == ""
+    assert 0 < document["time_s"] < 180 and document["failure"] == "" and document["status"] == "finished"

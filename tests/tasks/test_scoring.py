@@ -58,6 +58,17 @@ def test_to_the_sky_is_scored_against_the_kinematic_limit():
     assert set(EVENTS) == {"pick_n_sort", "sort_n_stack", "pick_n_stack", "line_em_up", "stack_em_high", "to_the_sky"}
 
 
+def test_to_the_sky_counts_a_tower_past_the_limit_under_every_terms_table():
+    limit = tower_limit()
+    result = score("to_the_sky", 1, tower(["red"] * 20, 0, 200) + tower(["blue"] * 3, 150, 200, first=40), 500.0)
+    assert result.points == scoring.stack_points(20) == 2100 and result.full
+    assert result.details == (f"tower of 20 (top-placement limit {limit}, class record 20)",
+                              "F24 table 50·e^(0.15N): 1000", "W25 table 30 each for the first 8, then 50: 840")
+    assert [scoring.sky_exponential_points(n) for n in (0, 1, 8, 19)] == [0, 60, 170, 860]
+    assert [scoring.sky_linear_points(n) for n in (0, 1, 8, 9, 19, 20)] == [0, 30, 240, 290, 790, 840]
+    assert [scoring.tower_from_points(scoring.stack_points(n)) for n in (0, 1, 13, 21)] == [0, 1, 13, 21]
+
+
 def rectangle(colors, x, y, yaw=0.3, arch_offset=0.0, first=20):
     """Semicircle, arch over it, semicircle on the arch, … at (x, y); arches shifted across their span."""
     pieces = []

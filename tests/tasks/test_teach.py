@@ -1,4 +1,5 @@
-"""Teach and repeat: file round trip, a corrupt file, and the handout's block swap replayed 10 times."""
+"""Teach and repeat: file round trip, a corrupt file, the moving time of a replay, and the handout's block swap
+replayed 10 times."""
 
 import json
 import math
@@ -7,8 +8,9 @@ import numpy as np
 import pytest
 
 from armlab.errors import BadFileError
-from armlab.hardware.sim.world import SimObject, default_dims
+from armlab.hardware.sim.objects import SimObject, default_dims
 from armlab.kinematics.grasp import plan_grasp
+from armlab.tasks.basic import initialize
 from armlab.tasks.teach import Teacher, Waypoint, load_waypoints, repeat, start_teaching
 
 A, B, VIA = (-100.0, 225.0), (100.0, 225.0), (250.0, 75.0)
@@ -56,13 +58,49 @@ def test_a_bad_file_loads_nothing(tmp_path, text):
     assert path.read_text() == text
 
 
+def test_a_repeat_takes_the_moving_time_to_each_waypoint(make_station, run):
+    """Every move of a replay lasts the moving time asked for (3 s of the station's clock), short moves too."""
+    station = make_station([], calibrate=False)
+    assert "initialised" in run(station, "initialize", initialize(station))
+    waypoints = [Waypoint((0.3, 0.0, 0.0, 0.5, 0.0)), Waypoint((0.2, 0.1, 0.0, 0.5, 0.0), "closed"),
+                 Waypoint((-0.4, 0.1, 0.1, 0.6, 0.2), "closed")]
+    reached = []
+    station.machine.subscribe(lambda _, status: status.startswith("Repeat: cycle") and reached.append(
+        station.clock.now()))
+    status = run(station, "repeat", repeat(station, waypoints, cycles=2, moving_time_s=3.0))
+    assert "Repeated 3 waypoints 2 time(s)" in status
+    steps = np.diff([*reached, station.clock.now()])
+    assert len(steps) == 6 and np.all(steps >= 3.0), steps
+    np.testing.assert_allclose(station.arm.state.positions, waypoints[-1].joints, atol=0.03)
+
+
+def test_a_repeat_accelerates_for_the_accel_time_asked_for(make_station, run):
+    """A long accel time starts the move gently: a quarter of a 3 s move in, the waist has turned less than with a
+    short one (the station's clock)."""
+    turned = {}
+    for accel_s in (0.3, 1.4):
+        station = make_station([], calibrate=False)
+        run(station, "initialize", initialize(station))
+        start = station.arm.state.positions[0]
+        samples = []
+        station.machine.subscribe(lambda _, status, st=station, seen=samples: status.startswith("Repeat: cycle")
+                                  and seen.append(st.clock.now()))
+        routine = repeat(station, [Waypoint((0.8, 0.0, 0.0, 0.5, 0.0))], cycles=1, moving_time_s=3.0,
+                         accel_time_s=accel_s)
+        station.machine.start("repeat", routine, "repeat")
+        while not samples or station.clock.now() < samples[0] + 0.75:
+            station.machine.tick()
+            station.clock.sleep(0.005)
+        turned[accel_s] = abs(station.arm.state.positions[0] - start)
+        station.machine.stop()
+    assert turned[1.4] < 0.7 * turned[0.3], turned
+
+
 def test_the_swap_taught_once_repeats_ten_times(make_station, run, tmp_path):
     dims = default_dims("cube", "large")
     scene = [SimObject(1, "cube", "red", "large", *A, 0.0, 0.0, dims),
              SimObject(2, "cube", "blue", "large", *B, 0.0, 0.0, dims)]
     station = make_station(scene, calibrate=False)
-    from armlab.tasks.basic import initialize
-
     assert "initialised" in run(station, "initialize", initialize(station))
     assert "Torque off" in run(station, "teach", start_teaching(station))
     teacher = Teacher()
@@ -77,7 +115,7 @@ def test_the_swap_taught_once_repeats_ten_times(make_station, run, tmp_path):
     waypoints = load_waypoints(tmp_path / "swap.json")
     world = station.workcell.world
     for cycle in range(10):
-        status = run(station, "repeat", repeat(station, waypoints, cycles=1, max_speed=1.5))
+        status = run(station, "repeat", repeat(station, waypoints, cycles=1, moving_time_s=1.0))
         assert "Repeated" in status, f"cycle {cycle + 1}: {status}"
         red, blue = world.get(1), world.get(2)
         expect_red, expect_blue = (B, A) if cycle % 2 == 0 else (A, B)

@@ -102,12 +102,15 @@ def finger_points(T_world_tip: np.ndarray, opening: float) -> np.ndarray:
 
 class Grip:
     """The held object and what rides on it, fixed to the tip: ``width`` (mm) of the held object across the
-    fingers and per id ``offsets`` (yaw offset from the tip's heading rad, offset in the tip-heading frame mm)."""
+    fingers, per id ``offsets`` (yaw offset from the tip's heading rad, offset in the tip-heading frame mm), and
+    the tip's ``heading`` (rad) and ``rotation`` (3×3, world) at the grasp."""
 
     def __init__(self, width: float, members, T_world_tip: np.ndarray):
         """Hold ``members`` (the held object first, then its riders) where they are against the tip."""
         self.width = width
         heading = tip_heading(T_world_tip)
+        self.heading = heading
+        self.rotation = T_world_tip[:3, :3].copy()
         self.offsets: dict[int, tuple[float, np.ndarray]] = {}
         for member in members:
             local = rot_z(-heading) @ (np.array([member.x, member.y, member.z]) - T_world_tip[:3, 3])
@@ -122,6 +125,12 @@ class Grip:
             x, y, z = T_world_tip[:3, 3] + R @ local
             moved[oid] = replace(objects[oid], x=float(x), y=float(y), z=float(z), yaw=wrap_angle(heading + dyaw))
         return moved
+
+    def pile_frame(self, T_world_tip: np.ndarray) -> np.ndarray:
+        """The rotation (3×3) from world directions into the frame the held objects' poses are kept in: they
+        stay upright and turn with the tip's heading, while the tip has also tilted them since the grasp."""
+        tilted = T_world_tip[:3, :3] @ self.rotation.T
+        return rot_z(tip_heading(T_world_tip) - self.heading) @ tilted.T
 
     def slip_up(self, moved: dict[int, SimObject], rise: float) -> None:
         """Let what is held slip ``rise`` mm up between the fingers: in ``moved`` (as ``carried`` gave it) and

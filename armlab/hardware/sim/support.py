@@ -19,14 +19,21 @@ SEAT_YAW = math.radians(10.0)
 """... and turned up to this much (rad) from the semicircle's axis."""
 
 
+def contact_hull(resting: list[SimObject], supporters: list[SimObject]) -> np.ndarray | None:
+    """The convex hull (N×2 world mm) of where the objects ``resting`` touch the tops of ``supporters``; None
+    when they touch along less than an area."""
+    contacts = [clip_polygon(obj.footprint, top_face(s)) for obj in resting for s in supporters]
+    points = np.vstack([c for c in contacts if len(c)] or [np.zeros((0, 2))])
+    if len(points) < 3:
+        return None
+    return convex_hull(points)
+
+
 def stable(obj: SimObject, supporters: list[SimObject]) -> bool:
     """True when the centre of mass of ``obj`` lies over the convex hull of its contact areas with the tops of
     ``supporters``."""
-    contacts = [clip_polygon(obj.footprint, top_face(s)) for s in supporters]
-    points = np.vstack([c for c in contacts if len(c)] or [np.zeros((0, 2))])
-    if len(points) < 3:
-        return False
-    return inside_depth(convex_hull(points), polygon_centroid(obj.footprint)) >= 0.0
+    hull = contact_hull([obj], supporters)
+    return hull is not None and inside_depth(hull, polygon_centroid(obj.footprint)) >= 0.0
 
 
 def fits_under_arch(arch: SimObject, other: SimObject) -> bool:

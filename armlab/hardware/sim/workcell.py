@@ -71,6 +71,7 @@ class Workcell:
             board=board,
             imperfections=imperfections if imperfections is not None else ArmImperfections.realistic(seed),
             gripper_servo=self._gripper,
+            seed=seed,
         )
         self.chain.before_answer = self.step
         self._stop = threading.Event()

@@ -15,10 +15,15 @@ The board is a ``BoardLayout`` (``armlab.board``; the lab's by default), the tag
   axis crosses the object and the object fits between the open fingers (the pads clear of it), the object is
   between the fingers: the gripper servo gets a stall limit at the object's width across the finger
   axis (``set_stall_limit(angle_from_opening(width))``), closing fingers centre it, and once the opening is
-  down to the width it is grasped. It and whatever rests on it then move rigidly with the tip (upright, turning
-  with the finger axis); pressed onto a support it slips up between the fingers rather than sinking in.
+  down to the width it is grasped. It and whatever rests on it then move with the tip (upright, turning with
+  the finger axis); pressed onto a support it slips up between the fingers rather than sinking in.
+- What rests on the held object (a pile) stays on it only while it is stable (``pile``): the tip's acceleration,
+  measured from its positions over simulated time, or the tilt the gripper has given the pile since the grasp
+  can tip the part above a level over the edge of what is below; what tips falls and lies scattered beyond
+  the pivot. A pile set down with its centre of mass outside its contacts on what is below falls the same way.
 - Opening past the width releases it (stall limit None, set again while the tip stays between its faces): it
-  drops onto the board or the highest top below its footprint, keeping x, y and yaw. If its centre of mass is
+  drops onto the board, keeping x, y and yaw, or onto the highest top below its footprint, where it comes to
+  rest a little off (a few mm and under 2°, drawn from the world's ``seed``). If its centre of mass is
   outside the hull of its contact areas it topples over that edge and lies on its side beside the support.
   A semicircle's round top only carries along its ridge; an arch passes over what fits in its cut-out, and an
   arch let down over a semicircle it is nearly aligned with slides down the curve onto it, centred
@@ -58,11 +63,13 @@ from armlab.hardware.sim.grasp import (
     width_across,
 )
 from armlab.hardware.sim.objects import SCENERY_KINDS, SimObject, overlap_area, top_face
+from armlab.hardware.sim.pile import GRAVITY_MM_S2, PileFailure, TipMotion, pile_failure, stacking_offset
 from armlab.hardware.sim.polygons import inside_depth, polygon_centroid
 from armlab.hardware.sim.support import fits_under_arch, seated, stable
 from armlab.kinematics.fk import fk_pox
 from armlab.kinematics.geometry import RX200, ArmGeometry
 from armlab.kinematics.gripper import angle_from_opening, opening_from_angle
+from armlab.kinematics.transforms import wrap_angle
 
 SETTLE_MM = 0.5
 """An object whose bottom is this far above its support falls."""
@@ -85,7 +92,8 @@ class World:
     """The workcell's objects on ``board`` (its tags unless ``tags`` are given) and their physics; thread-safe.
 
     ``gripper_servo`` (anything with ``set_stall_limit(angle_rad | None)``, normally ``chain.servo(7)``) is told
-    where an object between the fingers stops the gripper closing.
+    where an object between the fingers stops the gripper closing; ``seed`` draws how blocks set on others come
+    to rest.
     """
 
     def __init__(
@@ -97,6 +105,7 @@ class World:
         geometry: ArmGeometry = RX200,
         gripper_servo=None,
         max_events: int = 1000,
+        seed: int = 0,
     ):
         self._lock = threading.RLock()
         self._objects: dict[int, SimObject] = {}
@@ -117,6 +126,8 @@ class World:
         self._last_inputs: tuple | None = None
         self._scripts: dict[int, Callable[[float], SimObject | None]] = {}
         self._arrivals: list[tuple[float, int, SimObject]] = []
+        self._rng = np.random.default_rng(seed)
+        self._tip_motion = TipMotion()
         for obj in objects:
             self.add(obj)
 
@@ -250,22 +261,24 @@ class World:
     def step(self, q_encoder, gripper_angle: float, now: float) -> None:
         """Advance the physics to virtual time ``now`` (s) for the servos' present joint angles (rad) and the
         gripper servo angle (rad). Nothing moves by itself but scripted scenery and scheduled arrivals (run
-        first), so a step with the same inputs as the last one (and no edits since) does nothing."""
+        first), so a step with the same inputs as the last one (and no edits since) does nothing, unless a pile
+        is held (the tip's motion then still counts)."""
         q = np.asarray(q_encoder, dtype=float)
         opening = opening_from_angle(gripper_angle)
         with self._lock:
             self._run_timeline(now)
             inputs = (q.tobytes(), float(gripper_angle), self._version)
-            if inputs == self._last_inputs:
+            if inputs == self._last_inputs and not self._holding_pile():
                 return
             self._track_backlash(q)
             T = self.tip_pose(q)
+            self._tip_motion.add(now, T[:3, 3])
             before = dict(self._objects)
             if self._grip is not None:
                 if opening > self._grip.width + RELEASE_SLACK_MM:
                     self._release(now)
                 else:
-                    self._carry(T)
+                    self._carry(T, now)
             if self._grip is None:
                 self._approach(T, opening, now)
             self._collide(T, opening, now)
@@ -281,6 +294,9 @@ class World:
             self._stall = angle
             if self.gripper_servo is not None:
                 self.gripper_servo.set_stall_limit(angle)
+
+    def _holding_pile(self) -> bool:
+        return self._grip is not None and len(self._grip.offsets) > 1
 
     def _let_go(self) -> None:
         self._grip, self._held = None, None
@@ -317,6 +333,7 @@ class World:
 
     def _grasp(self, obj: SimObject, T: np.ndarray, width: float, now: float) -> None:
         self._grip, self._held, self._candidate = Grip(width, [obj, *self._riders(obj)], T), obj.id, None
+        self._tip_motion.restart()
         self._log(now, "grasp", obj.id, f"width {width:.1f} mm")
 
     def _riders(self, base: SimObject) -> list[SimObject]:
@@ -335,9 +352,9 @@ class World:
                     frontier.append(obj)
         return riders
 
-    def _carry(self, T: np.ndarray) -> None:
-        """Move the held object and its riders rigidly with the tip; a held object cannot sink into its support
-        (it slips up between the fingers instead)."""
+    def _carry(self, T: np.ndarray, now: float) -> None:
+        """Move the held object and its riders with the tip; a held object cannot sink into its support (it
+        slips up between the fingers instead); a pile that does not stay on it falls."""
         ceiling = self._objects[self._held].bottom + SETTLE_MM + 1.0
         moved = self._grip.carried(self._objects, T)
         held = moved[self._held]
@@ -345,18 +362,57 @@ class World:
         if sink > 0.0:
             self._grip.slip_up(moved, sink)
         self._objects.update(moved)
+        if self._holding_pile():
+            down = self._grip.pile_frame(T) @ (np.array([0.0, 0.0, -GRAVITY_MM_S2]) - self._tip_motion.acceleration())
+            failure = pile_failure(self._held_objects(), [], down)
+            if failure is not None:
+                for oid in failure.ids:
+                    self._grip.offsets.pop(oid)
+                self._tip_motion.restart()
+                self._scatter(failure, set(self._grip.offsets), now)
+
+    def _held_objects(self) -> list[SimObject]:
+        """What the gripper holds, lowest first."""
+        return sorted((self._objects[i] for i in self._grip.offsets), key=lambda o: o.bottom)
 
     def _release(self, now: float) -> None:
         held = self._objects[self._held]
         riders = [i for i in self._grip.offsets if i != held.id]
         self._log(now, "release", held.id)
         self._let_go()
-        landed = self._drop(held, now)
-        if landed.upright:
-            for oid in riders:
-                rider = self._objects[oid]
-                self._objects[oid] = replace(rider, z=rider.z + landed.z - held.z)
+        if riders:
+            self._set_down_pile(held, riders, now)
+        else:
+            self._drop(held, now, stacking=True)
         self._settle(now)
+
+    def _set_down_pile(self, held: SimObject, riders: list[int], now: float) -> None:
+        """Let the released ``held`` fall with ``riders`` on it onto what is below; the part of the pile whose
+        centre of mass is not over its contacts falls over."""
+        ids = {held.id, *riders}
+        level, supporters = self._supporters(held, ids)
+        fall = held.bottom - level
+        dx, dy = stacking_offset(self._rng)[:2] if supporters else (0.0, 0.0)
+        for oid in ids:
+            obj = self._objects[oid]
+            self._objects[oid] = replace(obj, x=obj.x + dx, y=obj.y + dy, z=obj.z - fall)
+        if fall > 1.0:
+            self._log(now, "drop", held.id, f"fell {fall:.1f} mm with {len(riders)} on it")
+        pile = sorted((self._objects[i] for i in ids), key=lambda o: o.bottom)
+        failure = pile_failure(pile, supporters, np.array([0.0, 0.0, -1.0]))
+        if failure is not None:
+            self._scatter(failure, set(), now)
+
+    def _scatter(self, failure: PileFailure, held: set[int], now: float) -> None:
+        """Lay the objects of a failed pile on their sides beyond its pivot, each as far out as it stood above
+        the level it tipped from; ``held`` stays in the gripper."""
+        falling = sorted((self._objects[i] for i in failure.ids), key=lambda o: o.bottom)
+        yaw = math.atan2(failure.direction[0], -failure.direction[1])
+        for k, obj in enumerate(falling):
+            rise = max((obj.bottom + obj.top) / 2.0 - failure.level, obj.dims[1] / 2.0)
+            origin = failure.pivot + failure.direction * rise
+            lying = replace(obj, x=float(origin[0]), y=float(origin[1]), z=1e4, yaw=yaw, tilt=math.pi / 2)
+            self._lay_down(lying, held | {o.id for o in falling[k + 1:]}, now)
 
     # support, dropping, toppling
 
@@ -384,9 +440,11 @@ class World:
     def _support_height(self, obj: SimObject, exclude: set[int]) -> float:
         return self._supporters(obj, exclude)[0]
 
-    def _drop(self, obj: SimObject, now: float, exclude: set[int] = frozenset()) -> SimObject:
+    def _drop(self, obj: SimObject, now: float, exclude: set[int] = frozenset(), stacking: bool = False
+              ) -> SimObject:
         """Let ``obj`` fall onto what is below it (an arch over a semicircle seating on it), then topple it if its
-        centre of mass is not supported."""
+        centre of mass is not supported. ``stacking``: it was set down, and comes to rest on an object a little
+        off (``pile.stacking_offset``)."""
         seat = next((s for o in self._bodies() if o.id not in exclude and (s := seated(obj, o))), None)
         if seat is not None:
             off = math.hypot(seat.x - obj.x, seat.y - obj.y)
@@ -395,6 +453,9 @@ class World:
         level, supporters = self._supporters(obj, exclude | {obj.id})
         fall = obj.bottom - level
         landed = replace(obj, z=obj.z - fall)
+        if stacking and supporters and landed.upright:
+            dx, dy, dyaw = stacking_offset(self._rng)
+            landed = replace(landed, x=landed.x + dx, y=landed.y + dy, yaw=wrap_angle(landed.yaw + dyaw))
         self._objects[obj.id] = landed
         if fall > 1.0:
             self._log(now, "drop", obj.id, f"fell {fall:.1f} mm")
@@ -415,10 +476,14 @@ class World:
             lying = replace(lying, x=float(origin[0]), y=float(origin[1]), z=1e4)
             if all(overlap_area(lying, s) < 1.0 for s in supporters):
                 break
-        level = self._support_height(lying, exclude | {obj.id})
-        lying = replace(lying, z=level + obj.dims[1] / 2.0)
-        self._objects[obj.id] = lying
-        self._log(now, "topple", obj.id, f"landed at ({lying.x:.0f}, {lying.y:.0f}) mm")
+        return self._lay_down(lying, exclude, now)
+
+    def _lay_down(self, lying: SimObject, exclude: set[int], now: float) -> SimObject:
+        """Let ``lying`` (on its side, high above its spot) down onto what is below it but ``exclude``."""
+        level = self._support_height(lying, exclude | {lying.id})
+        lying = replace(lying, z=level + lying.dims[1] / 2.0)
+        self._objects[lying.id] = lying
+        self._log(now, "topple", lying.id, f"landed at ({lying.x:.0f}, {lying.y:.0f}) mm")
         return lying
 
     def _settle(self, now: float) -> None:
