@@ -12,19 +12,9 @@ from cli_helpers import run
 from armlab.board import BOARDS_DIR
 from armlab.cli.arguments import USAGE_ERROR
 from armlab.errors import ArmLabError
-from armlab.hardware.frame_folder import load_frame, save_frame
-from armlab.hardware.sim.frames import simulated_frame
+from armlab.hardware.frame_folder import load_frame
 from armlab.json_output import finite_or_none, json_text
 from armlab.vision.calibration import calibrate, save_calibration
-
-
-@pytest.fixture(scope="module")
-def frame_dir(tmp_path_factory):
-    """One simulated frame folder of the empty board, shared by the module (only read)."""
-    folder = tmp_path_factory.mktemp("frame") / "frame"
-    frame, _ = simulated_frame()
-    save_frame(frame, folder)
-    return folder
 
 
 @pytest.fixture(scope="module")

@@ -9,18 +9,7 @@ from cli_helpers import run
 
 from armlab.cli.arguments import USAGE_ERROR
 from armlab.cli.main import main
-from armlab.hardware.frame_folder import save_frame
-from armlab.hardware.sim.frames import simulated_frame
 from armlab.vision.colors import colors_to_dict, default_colors, load_colors
-
-
-@pytest.fixture(scope="module")
-def frame_dir(tmp_path_factory):
-    """One simulated frame folder of the empty board, shared by the module (only read)."""
-    folder = tmp_path_factory.mktemp("frame") / "frame"
-    frame, _ = simulated_frame()
-    save_frame(frame, folder)
-    return folder
 
 
 def test_tune_help_names_its_frame_folder_and_files(capsys):
