@@ -202,10 +202,15 @@ def register_span(first: str, last: str) -> tuple[int, int]:
     return start, address + size - start
 
 
+def position_counts(angle_rad: float) -> float:
+    """Present/Goal Position counts, not rounded, for a joint angle (rad): the inverse of ``position_to_radians``."""
+    return POSITION_CENTRE + angle_rad / POSITION_RAD_PER_COUNT
+
+
 def radians_to_position(angle: float, low: int, high: int) -> int:
     """Goal Position counts for a joint angle in rad (2048 = 0 rad, 4096 counts per turn): the nearest count
     inside the servo's Min/Max Position Limit [``low``, ``high``] (counts), which refuses a goal beyond them."""
-    return min(max(int(round(POSITION_CENTRE + angle / POSITION_RAD_PER_COUNT)), low), high)
+    return min(max(int(round(position_counts(angle))), low), high)
 
 
 def position_to_radians(counts: int) -> float:

@@ -37,6 +37,7 @@ from armlab.hardware.control_table import (
     XL430_W250,
     XM430_W350,
     load_register_name,
+    position_counts,
     position_to_radians,
     table_for,
     to_signed,
@@ -91,12 +92,6 @@ _VOLTAGE_RANGES = {XM430_W350: (95, 160), XL430_W250: (60, 140)}
 _GOAL_LIMITS = {"Goal_PWM": "PWM_Limit", "Goal_Current": "Current_Limit", "Goal_Velocity": "Velocity_Limit"}
 _DRIVE_MODE_BITS = 0x0D
 _GAIN_MAX = 16383
-
-
-def position_counts(angle_rad: float) -> float:
-    """Present/Goal Position counts, not rounded, for a joint angle (rad): the inverse of
-    ``control_table.position_to_radians``."""
-    return POSITION_CENTRE + angle_rad / POSITION_RAD_PER_COUNT
 
 
 class VirtualServo:

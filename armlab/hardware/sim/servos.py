@@ -27,7 +27,7 @@ from collections.abc import Callable, Iterable, Set
 
 from armlab.clock import Clock
 from armlab.errors import HardwareError
-from armlab.hardware.control_table import XL430_W250, XM430_W350
+from armlab.hardware.control_table import XL430_W250, XM430_W350, position_counts
 from armlab.hardware.sim import protocol2 as p2
 from armlab.hardware.sim.servo_model import (
     COUNTS_PER_TURN,
@@ -35,7 +35,6 @@ from armlab.hardware.sim.servo_model import (
     INSTRUCTION_ERROR,
     VirtualServo,
     couple_mirrored,
-    position_counts,
 )
 from armlab.kinematics.gripper import CLOSED_ANGLE, OPEN_ANGLE
 
