@@ -3,13 +3,15 @@ each seed's camera a real station's look; ``--ideal-camera`` for the clean rende
 
 Prints, per event and level: runs fully successful (full points inside the time limit, and inside the target
 time where one is set), mean score out of the maximum, mean and worst time (simulated s), and for To the sky
-the towers (mean, fewest, most blocks) beside the arm's top-placement limit (from the IK) and the class record.
-Every run that is not fully successful is printed with its seed and status. Exits non-zero when a run is not
-fully successful. ``--busy N`` keeps N processes spinning on the CPU beside the runs: simulated time makes the
-results the same, only slower to come.
+the towers (mean, fewest, most blocks) beside the arm's top-placement limit (from the IK) and the class record,
+and how many reach ``SKY_TARGET_BLOCKS``. Every run that is not fully successful is printed with its seed and
+status. Exits non-zero when a run is not fully successful; for To the sky, when fewer than ``SKY_TARGET_SHARE``
+of the towers reach ``SKY_TARGET_BLOCKS`` or one is lower than the plain tower (the top-placement limit).
+``--jobs N`` runs N seeds at a time in separate processes; ``--busy N`` keeps N processes spinning on the CPU
+beside the runs: simulated time makes the results the same, only slower to come.
 
-    python benchmarks/events.py [--seeds 20] [--events pick_n_sort,line_em_up] [--levels 1,2] [--busy 2]
-                                [--ideal-camera]
+    python benchmarks/events.py [--seeds 20] [--events pick_n_sort,line_em_up] [--levels 1,2] [--jobs 2]
+                                [--busy 2] [--ideal-camera]
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ import statistics
 import subprocess
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 
 from armlab.cli.event import run_event
 from armlab.tasks.events import EVENTS, tower_limit
@@ -26,6 +30,9 @@ from armlab.tasks.scoring import SKY_CLASS_RECORD, tower_from_points
 
 TARGET_S = {("pick_n_sort", 3): 90.0}
 """Target times (simulated s) stricter than the event's time limit."""
+SKY_TARGET_BLOCKS = 21
+SKY_TARGET_SHARE = 0.9
+"""To the sky's target: towers of at least this many blocks on at least this share of the seeds."""
 
 
 def _full(result: dict) -> bool:
@@ -40,6 +47,7 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", type=int, default=20, help="seeds 0 … N−1 per level (default 20)")
     parser.add_argument("--events", default=",".join(EVENTS), help="comma-separated event names (default all)")
     parser.add_argument("--levels", default="1,2,3", help="comma-separated levels (default all)")
+    parser.add_argument("--jobs", type=int, default=1, help="seeds run at a time, in processes (default 1)")
     parser.add_argument("--busy", type=int, default=0, help="CPU-bound processes to run beside (default 0)")
     parser.add_argument("--ideal-camera", action="store_true", help="the clean simulated camera")
     args = parser.parse_args(argv)
@@ -60,31 +68,48 @@ def _run(args) -> int:
     print(f"{'event':14s} {'L':>2s} {'success':>8s} {'score':>14s} {'mean s':>7s} {'worst s':>8s} {'limit':>6s} "
           f"{'target':>6s}  notes")
     all_ok = True
-    for name in names:
-        event = EVENTS[name]
-        for level in event.levels:
-            if level not in levels:
-                continue
-            results, began = [], time.perf_counter()
-            for seed in range(args.seeds):
-                result = run_event(name, level, seed, ideal_camera=args.ideal_camera)
-                results.append(result)
-                if not _full(result):
-                    print(f"    seed {seed}: {result['score']}/{result['max_score']} in {result['time_s']} s "
-                          f"{result['failure'] or result['status']} {result['details']}", flush=True)
-            ok = sum(_full(r) for r in results)
-            all_ok &= ok == len(results)
-            times = [r["time_s"] for r in results]
-            note = f"{time.perf_counter() - began:.0f} s wall"
-            if name == "to_the_sky":
-                towers = [tower_from_points(r["score"]) for r in results]
-                note += (f"; tower mean {statistics.mean(towers):.1f}, fewest {min(towers)}, most {max(towers)} blocks "
-                         f"(top-placement limit {tower_limit()}, class record {SKY_CLASS_RECORD})")
-            print(f"{name:14s} {level:2d} {ok:4d}/{len(results):<3d} "
-                  f"{statistics.mean(r['score'] for r in results):7.1f}/{results[0]['max_score']:<6d} "
-                  f"{statistics.mean(times):7.1f} {max(times):8.1f} {event.time_limit_s:6.0f} "
-                  f"{TARGET_S.get((name, level), event.time_limit_s):6.0f}  {note}", flush=True)
+    pool = ProcessPoolExecutor(args.jobs) if args.jobs > 1 else None
+    try:
+        for name in names:
+            all_ok &= _event(name, levels, args, pool)
+    finally:
+        if pool is not None:
+            pool.shutdown()
     return 0 if all_ok else 1
+
+
+def _event(name: str, levels: set[int], args, pool) -> bool:
+    """Run and print every chosen level of event ``name``; returns whether each met its target."""
+    all_ok = True
+    event = EVENTS[name]
+    for level in event.levels:
+        if level not in levels:
+            continue
+        began = time.perf_counter()
+        run = partial(run_event, name, level, ideal_camera=args.ideal_camera)
+        results = list(pool.map(run, range(args.seeds)) if pool else map(run, range(args.seeds)))
+        for seed, result in enumerate(results):
+            if not _full(result):
+                print(f"    seed {seed}: {result['score']}/{result['max_score']} in {result['time_s']} s "
+                      f"{result['failure'] or result['status']} {result['details']}", flush=True)
+        ok = sum(_full(r) for r in results)
+        times = [r["time_s"] for r in results]
+        note = f"{time.perf_counter() - began:.0f} s wall"
+        if name == "to_the_sky":
+            towers = [tower_from_points(r["score"]) for r in results]
+            high = sum(t >= SKY_TARGET_BLOCKS for t in towers)
+            all_ok &= high >= SKY_TARGET_SHARE * len(towers) and min(towers) >= tower_limit()
+            note += (f"; tower mean {statistics.mean(towers):.1f}, fewest {min(towers)}, most {max(towers)} blocks; "
+                     f"{high}/{len(towers)} of {SKY_TARGET_BLOCKS} or more (target {SKY_TARGET_SHARE:.0%}, never "
+                     f"below {tower_limit()}); top-placement limit {tower_limit()}, class record "
+                     f"{SKY_CLASS_RECORD}")
+        else:
+            all_ok &= ok == len(results)
+        print(f"{name:14s} {level:2d} {ok:4d}/{len(results):<3d} "
+              f"{statistics.mean(r['score'] for r in results):7.1f}/{results[0]['max_score']:<6d} "
+              f"{statistics.mean(times):7.1f} {max(times):8.1f} {event.time_limit_s:6.0f} "
+              f"{TARGET_S.get((name, level), event.time_limit_s):6.0f}  {note}", flush=True)
+    return all_ok
 
 
 if __name__ == "__main__":

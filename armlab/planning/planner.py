@@ -194,9 +194,13 @@ class Planner:
             yield from self._lift()
             yield from self._withdraw()
             yield from move_to(self.parts, LOOK, self.settings.travel_speed)
+        return self.scene.update((yield from self.detect_in_place()))
+
+    def detect_in_place(self) -> Routine:
+        """Detections on a frame taken from now with the arm where it stands (what it hides is not seen; its own
+        pixels are told apart by its joint angles); the scene is not updated."""
         perception = self.parts.perception
-        seen = yield from self._on_new_frame(lambda frame, _: perception.detect(frame), "block detection")
-        return self.scene.update(seen)
+        return (yield from self._on_new_frame(lambda frame, _: perception.detect(frame), "block detection"))
 
     def height_error(self) -> Routine:
         """How much higher (mm) the arm stands than its encoders say, seen on a frame taken after it stopped

@@ -253,12 +253,13 @@ def stack_em_high(objects: Sequence[Piece], level: int) -> Score:
     return Score(points, max_points, tuple(details))
 
 
-def to_the_sky(objects: Sequence[Piece], limit_blocks: int) -> Score:
-    """First block 10, each additional n·10, for the tallest column; the maximum is the arm's top-placement limit.
-    The details also give the tower under the later terms' tables and against the class record."""
+def to_the_sky(objects: Sequence[Piece], limit_blocks: int, goal_blocks: int) -> Score:
+    """First block 10, each additional n·10, for the tallest column; the maximum is the tower of ``goal_blocks``
+    the station builds by carrying a pile onto it. The details also give the tower against the goal, the arm's
+    top-placement limit and the class record, and under the later terms' tables."""
     best = max((len(c) for c in columns(objects)), default=0)
-    return Score(stack_points(best), stack_points(limit_blocks), (
-        f"tower of {best} (top-placement limit {limit_blocks}, class record {SKY_CLASS_RECORD})",
+    return Score(stack_points(best), stack_points(goal_blocks), (
+        f"tower of {best} (goal {goal_blocks}, top-placement limit {limit_blocks}, class record {SKY_CLASS_RECORD})",
         f"F24 table 50·e^(0.15N): {sky_exponential_points(best)}",
         f"W25 table 30 each for the first 8, then 50: {sky_linear_points(best)}",
     ))

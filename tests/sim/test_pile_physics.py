@@ -123,6 +123,21 @@ def test_tilting_the_gripper_past_the_piles_tipping_angle_tips_it(tilt_deg, tips
     assert standing_on_each_other(world, range(1, 7)) != tips
 
 
+def test_the_camera_sees_a_held_pile_lean_with_the_tilt_while_the_physics_keeps_it_upright():
+    world, arm = lifted_pile(6)
+    tilted = arm.q.copy()
+    tilted[3] += math.radians(5.0)  # the wrist tips the gripper 5° further down: the pile leans out
+    arm.move(tilted, 4.0)
+    seen = {o.id: o for o in world.objects}
+    out = np.array(PILE_XY) / np.linalg.norm(PILE_XY)
+    rise = world.get(6).z - world.get(1).z
+    lean = (np.array([seen[6].x, seen[6].y]) - [seen[1].x, seen[1].y]) @ out
+    assert lean == pytest.approx(rise * math.sin(math.radians(5.0)), abs=1.0)
+    assert (world.get(6).x, world.get(6).y) == pytest.approx((world.get(1).x, world.get(1).y), abs=0.5)
+    arm.release()
+    assert {o.id: (o.x, o.y) for o in world.objects} == {o.id: (o.x, o.y) for o in (world.get(i) for i in range(1, 7))}
+
+
 @pytest.mark.parametrize("offset, stays", [(0.0, True), (20.0, False)])
 def test_a_pile_set_down_off_centre_on_a_tower_topples(offset, stays):
     """The pile comes down square on a two-block tower, ``offset`` mm nearer the arm than the tower's centre."""

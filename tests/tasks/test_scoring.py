@@ -5,6 +5,7 @@ import math
 from armlab.hardware.sim.objects import SimObject, default_dims
 from armlab.tasks import scoring
 from armlab.tasks.events import EVENTS, score, tower_limit
+from armlab.tasks.sky_pile import GOAL_BLOCKS
 
 
 def cube(i, color, size, x, y, z=0.0):
@@ -50,19 +51,20 @@ def test_pick_n_stack_needs_three_on_a_tag_and_sort_n_stack_rainbow_order():
     assert score("sort_n_stack", 2, good, 100.0).full
 
 
-def test_to_the_sky_is_scored_against_the_kinematic_limit():
+def test_to_the_sky_is_scored_against_the_goal_past_the_kinematic_limit():
     limit = tower_limit()
-    assert 8 <= limit <= 20
-    result = score("to_the_sky", 1, tower(["red"] * limit, 0, 200), 500.0)
-    assert result.full and result.max_points == scoring.stack_points(limit)
+    assert 8 <= limit < GOAL_BLOCKS
+    plain = score("to_the_sky", 1, tower(["red"] * limit, 0, 200), 500.0)
+    assert not plain.full and plain.max_points == scoring.stack_points(GOAL_BLOCKS)
+    assert score("to_the_sky", 1, tower(["red"] * GOAL_BLOCKS, 0, 200), 500.0).full
     assert set(EVENTS) == {"pick_n_sort", "sort_n_stack", "pick_n_stack", "line_em_up", "stack_em_high", "to_the_sky"}
 
 
 def test_to_the_sky_counts_a_tower_past_the_limit_under_every_terms_table():
     limit = tower_limit()
     result = score("to_the_sky", 1, tower(["red"] * 20, 0, 200) + tower(["blue"] * 3, 150, 200, first=40), 500.0)
-    assert result.points == scoring.stack_points(20) == 2100 and result.full
-    assert result.details == (f"tower of 20 (top-placement limit {limit}, class record 20)",
+    assert result.points == scoring.stack_points(20) == 2100 and not result.full
+    assert result.details == (f"tower of 20 (goal {GOAL_BLOCKS}, top-placement limit {limit}, class record 20)",
                               "F24 table 50·e^(0.15N): 1000", "W25 table 30 each for the first 8, then 50: 840")
     assert [scoring.sky_exponential_points(n) for n in (0, 1, 8, 19)] == [0, 60, 170, 860]
     assert [scoring.sky_linear_points(n) for n in (0, 1, 8, 9, 19, 20)] == [0, 30, 240, 290, 790, 840]

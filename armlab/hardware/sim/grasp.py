@@ -126,6 +126,18 @@ class Grip:
             moved[oid] = replace(objects[oid], x=float(x), y=float(y), z=float(z), yaw=wrap_angle(heading + dyaw))
         return moved
 
+    def seen(self, objects: dict[int, SimObject], T_world_tip: np.ndarray) -> dict[int, SimObject]:
+        """The held objects of ``objects`` (as ``carried`` posed them, upright over the tip for the physics) as
+        a camera sees them: each one's centre turned about the tip by the tilt the tip has had since the grasp
+        (their faces stay level)."""
+        tip = T_world_tip[:3, 3]
+        turn = T_world_tip[:3, :3] @ self.rotation.T @ rot_z(self.heading - tip_heading(T_world_tip))
+        seen = {}
+        for oid in self.offsets:
+            x, y, z = tip + turn @ (np.array([objects[oid].x, objects[oid].y, objects[oid].z]) - tip)
+            seen[oid] = replace(objects[oid], x=float(x), y=float(y), z=float(z))
+        return seen
+
     def pile_frame(self, T_world_tip: np.ndarray) -> np.ndarray:
         """The rotation (3×3) from world directions into the frame the held objects' poses are kept in: they
         stay upright and turn with the tip's heading, while the tip has also tilted them since the grasp."""

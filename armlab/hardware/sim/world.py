@@ -21,6 +21,7 @@ The board is a ``BoardLayout`` (``armlab.board``; the lab's by default), the tag
   measured from its positions over simulated time, or the tilt the gripper has given the pile since the grasp
   can tip the part above a level over the edge of what is below; what tips falls and lies scattered beyond
   the pivot. A pile set down with its centre of mass outside its contacts on what is below falls the same way.
+  The camera sees a held pile lean with the tip's tilt (its faces drawn level).
 - Opening past the width releases it (stall limit None, set again while the tip stays between its faces): it
   drops onto the board, keeping x, y and yaw, or onto the highest top below its footprint, where it comes to
   rest a little off (a few mm and under 2°, drawn from the world's ``seed``). If its centre of mass is
@@ -128,6 +129,7 @@ class World:
         self._arrivals: list[tuple[float, int, SimObject]] = []
         self._rng = np.random.default_rng(seed)
         self._tip_motion = TipMotion()
+        self._tip: np.ndarray | None = None
         for obj in objects:
             self.add(obj)
 
@@ -135,8 +137,12 @@ class World:
 
     @property
     def objects(self) -> tuple[SimObject, ...]:
+        """Every object as it is seen: a held pile leaning with the tip's tilt (``Grip.seen``)."""
         with self._lock:
-            return tuple(self._objects.values())
+            shown = dict(self._objects)
+            if self._holding_pile() and self._tip is not None:
+                shown.update(self._grip.seen(self._objects, self._tip))
+            return tuple(shown.values())
 
     @property
     def version(self) -> int:
@@ -272,6 +278,7 @@ class World:
                 return
             self._track_backlash(q)
             T = self.tip_pose(q)
+            self._tip = T
             self._tip_motion.add(now, T[:3, 3])
             before = dict(self._objects)
             if self._grip is not None:
