@@ -25,8 +25,9 @@ from concurrent.futures import ProcessPoolExecutor
 from functools import partial
 
 from armlab.cli.event import run_event
-from armlab.tasks.events import EVENTS, tower_limit
+from armlab.tasks.events import EVENTS
 from armlab.tasks.scoring import SKY_CLASS_RECORD, tower_from_points
+from armlab.tasks.tower import tower_limit
 
 TARGET_S = {("pick_n_sort", 3): 90.0}
 """Target times (simulated s) stricter than the event's time limit."""

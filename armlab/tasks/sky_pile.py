@@ -8,7 +8,9 @@ waist axis is far from the tower's, so the arm working at one never reaches acro
 
 The level grip carries its own arm error: along the reach, neither the fingers (which close across it) nor the
 top-down correction take it up. So before the pile is built, its first block is carried alone the same way onto
-the tower, and where the camera sees it land is taken off the pile's set-down (``LevelOffset``). The carry
+the tower, and where the camera sees it land is taken off the pile's set-down (``LevelOffset``). Under the
+pile's weight the arm sags and tips the gripper down, leaning the pile out: just off the board the camera sees
+how far its top has moved (``pile_tilt``) and the rest of the carry tips the gripper back as much. The carry
 moves slowly (``CARRY_MOVE_S`` a leg, a quarter of it speeding up and a quarter slowing down), far below the
 acceleration g·(w/2)/(h/2) that tips a pile of width w and height h.
 """
@@ -265,11 +267,10 @@ def landed(scene: Scene, sent: tuple[float, float], tower_blocks: int) -> LevelO
 def pile_arrived(scene: Scene, pile: tuple[float, float], tower: tuple[float, float], tower_blocks: int,
                  pile_blocks: int, around_before: int) -> bool:
     """Whether, as ``scene`` now holds it, the pile of ``pile_blocks`` from ``pile`` (x, y mm) stands on the tower
-    of ``tower_blocks`` at ``tower``: its spot is bare, and the tower is seen as high as the two together or,
-    as the camera cannot measure so high a top (it comes too near the lens), at least as high as before with no
-    more blocks or objects seen lying round the two spots than ``around_before`` (nothing fell)."""
+    of ``tower_blocks`` at ``tower``: its spot is bare, and the tower is seen as high as the two together or, as
+    the camera cannot see so high a top (it comes too near the lens, and the tower may not be seen at all), no
+    more blocks or objects are seen lying round the two spots than ``around_before`` (nothing fell)."""
     if scene.surface_at(*pile, radius=EDGE / 2) > EDGE / 2:
         return False
     seen = round(scene.surface_at(*tower, radius=EDGE / 2) / EDGE)
-    return seen >= tower_blocks + pile_blocks - 1 or (seen >= tower_blocks
-                                                      and count_around(scene, (tower, pile)) <= around_before)
+    return seen >= tower_blocks + pile_blocks - 1 or count_around(scene, (tower, pile)) <= around_before

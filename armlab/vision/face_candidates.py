@@ -298,8 +298,11 @@ class Registration:
 
     def centre(self, face: Face, maps: WorldMaps, scale: float) -> np.ndarray:
         """The face's centre (world x, y mm) moved ``scale`` × its radius outward: where the colour puts it when
-        the depth is registered ``scale`` (a share of the distance from the principal point) toward the centre."""
+        the depth is registered ``scale`` (a share of the distance from the principal point) toward the centre;
+        near the image's edge the move stops at the edge."""
+        height, width = maps.slope.shape[:2]
         ends = np.round([self.pixel, self.pixel + scale * self.radius * self.outward]).astype(int)
+        ends = np.clip(ends, 0, [width - 1, height - 1])
         moved = maps.on_plane(ends[:, 1], ends[:, 0], face.z)
         return face.centre + (moved[1] - moved[0])
 

@@ -8,7 +8,7 @@ from armlab.hardware.sim.arm_model import ArmImperfections
 from armlab.hardware.sim.workcell import Workcell
 from armlab.planning.scene import Scene
 from armlab.station.routines import Say
-from armlab.tasks.events import FEED_SPOTS, _feed
+from armlab.tasks.tower import FEED_SPOTS, _feed
 from armlab.vision.blocks import Block, Detections
 
 

@@ -4,8 +4,9 @@ import math
 
 from armlab.hardware.sim.objects import SimObject, default_dims
 from armlab.tasks import scoring
-from armlab.tasks.events import EVENTS, score, tower_limit
+from armlab.tasks.events import EVENTS, score
 from armlab.tasks.sky_pile import GOAL_BLOCKS
+from armlab.tasks.tower import tower_limit
 
 
 def cube(i, color, size, x, y, z=0.0):

@@ -9,7 +9,7 @@ from armlab.board import DEFAULT_BOARD
 from armlab.kinematics.ik import solve_ik
 from armlab.planning.scene import Scene
 from armlab.tasks import sky_pile
-from armlab.tasks.events import TOWER_SPOT, tower_limit
+from armlab.tasks.tower import TOWER_SPOT, tower_limit
 from armlab.vision.blocks import Block, Detections
 
 EDGE = sky_pile.EDGE
@@ -70,7 +70,7 @@ def test_a_pile_arrived_when_its_spot_is_bare_and_the_tower_stands_as_high_or_no
     assert arrived(block(*tower, level=12))  # the camera cannot measure the top: nothing new round the tower
     assert not arrived(block(*tower, level=12), block(60.0, 260.0))  # a block fell beside it
     assert not arrived(block(*tower, level=12), block(*pile, level=10))  # the pile is still where it was
-    assert not arrived(block(*tower, level=9))
+    assert arrived()  # the tower's top too near the lens for the camera, and nothing lying round
 
 
 def test_the_lean_of_a_held_pile_is_read_from_where_its_top_moved_along_the_reach():

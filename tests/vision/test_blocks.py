@@ -6,6 +6,7 @@ exact. The camera pose is fixed per seed, so one calibration per seed serves eve
 
 import math
 from dataclasses import replace
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -27,6 +28,7 @@ from armlab.vision.block_scoring import column_tops, match_blocks
 from armlab.vision.block_tracker import BlockTracker
 from armlab.vision.blocks import Block, Detections, detect_blocks
 from armlab.vision.calibration import calibrate
+from armlab.vision.face_candidates import Registration
 from armlab.vision.heightmap import world_maps
 
 DEPTH_ERRORS = {"depth_bias_mm": 6.0, "depth_tilt_deg": (-1.3, 0.5)}
@@ -235,6 +237,17 @@ def test_height_maps_agree_with_pixel_to_world(calibration_for):
     depth = rng.uniform(800.0, 1100.0, 50)
     expected = cal.pixel_to_world(np.column_stack([cols, rows]), depth)
     np.testing.assert_allclose(maps.points(depth, rows, cols), expected, atol=0.05)
+
+
+def test_a_registration_move_past_the_image_edge_stops_at_the_edge(calibration_for):
+    """A tall pile far out puts a top face's pixel near the image's edge; its colour's move outward ends there."""
+    cal = calibration_for(33)
+    maps = world_maps(cal)
+    face = SimpleNamespace(z=400.0, centre=np.array([-300.0, 180.0]))
+    near_edge, outward = np.array([cal.width - 2.0, 10.0]), np.array([1.0, 0.0])
+    past = Registration(near_edge, outward, 700.0, None).centre(face, maps, 0.05)  # 35 px on, 33 past the edge
+    to_edge = Registration(near_edge, outward, 20.0, None).centre(face, maps, 0.05)  # 1 px on: the last column
+    np.testing.assert_allclose(past, to_edge)
 
 
 def test_drawing_marks_blocks_and_distractors(calibration_for):
