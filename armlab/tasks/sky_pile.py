@@ -149,9 +149,8 @@ def plan_split(tower: tuple[float, float], pile_spot: tuple[float, float], pile_
 
 
 def _on_board(x: float, y: float, board) -> bool:
-    (x_min, x_max), (y_min, y_max) = board.extent_x, board.extent_y
-    return x_min + BOARD_MARGIN_MM <= x <= x_max - BOARD_MARGIN_MM and y_min + BOARD_MARGIN_MM <= y <= y_max - \
-        BOARD_MARGIN_MM
+    (x_min, x_max), (y_min, y_max), m = board.extent_x, board.extent_y, BOARD_MARGIN_MM
+    return x_min + m <= x <= x_max - m and y_min + m <= y <= y_max - m
 
 
 def split_for(scene: Scene, tower: tuple[float, float], board, limit_at) -> Split | None:

@@ -73,11 +73,16 @@ def _behind(scene: Scene, spot, columns) -> bool:
                and abs(x * sy - y * sx) / reach < SHADOW_MM for x, y, _ in columns)
 
 
+def _clear_of(columns, x: float, y: float) -> bool:
+    """Whether (x, y) mm lies outside every one of the ``columns`` (x, y, clearance radius mm)."""
+    return all(math.hypot(x - cx, y - cy) > r for cx, cy, r in columns)
+
+
 def _usable(planner: Planner, columns, blocked) -> list:
     """Large blocks seen clear of the ``columns`` (x, y, radius mm: fingers taking them would knock a column),
     not behind a tall one (``_behind``) and not at one of the ``blocked`` spots (x, y mm) a column cuts off."""
     return [b for b in planner.scene.blocks if b.size == "large"
-            and all(math.hypot(b.x - x, b.y - y) > r for x, y, r in columns)
+            and _clear_of(columns, b.x, b.y)
             and not _behind(planner.scene, (b.x, b.y), columns)
             and all(math.hypot(b.x - x, b.y - y) > 20 for x, y in blocked)]
 
@@ -87,7 +92,7 @@ def _feed(station, scene: Scene, columns, hand: bool = False) -> Routine:
     ``columns`` and not behind one, where it could not be used): in simulation by the workcell's team member
     (``feed_block``; with ``hand``, under a hand that reaches in and withdraws), otherwise by asking the user."""
     usable = [(x, y) for x, y in FEED_SPOTS if not _behind(scene, (x, y), columns)
-              and all(math.hypot(x - cx, y - cy) > r for cx, cy, r in columns)]
+              and _clear_of(columns, x, y)]
     spot = scene.free_spot("large", usable or FEED_SPOTS)
     feed_block = getattr(station.workcell, "feed_block", None)
     if feed_block is None:
@@ -115,7 +120,7 @@ def _fed_block(station, planner: Planner, columns, blocked) -> Routine:
         seen = yield from planner.look()
         loose = _usable(planner, columns, blocked)
         reaching = [d for d in seen.distractors if d.z > REACHING_IN_MM
-                    and all(math.hypot(d.x - x, d.y - y) > r for x, y, r in columns)]
+                    and _clear_of(columns, d.x, d.y)]
         if (loose and not reaching) or station.clock.now() > waited_until:
             return loose if not reaching else []
         yield Say("To the sky: waiting for the hand to leave the board" if reaching
